@@ -1,0 +1,44 @@
+# The two set-up commands a new machine needs (see README.md): `make demo` and `make test`.
+# Both install the Debian packages first (scripts/install-deps.sh, idempotent).
+
+JOBS ?= $(shell nproc)
+RELEASE_DIR := build/release
+TEST_DIR := build/test
+FUZZ_DIR := build/fuzz
+BENCH_DIR := build/bench
+FUZZ_SECONDS ?= 45
+
+.PHONY: demo test bench deps build fuzz clean
+
+deps:
+	bash scripts/install-deps.sh
+
+build: deps
+	cmake -S . -B $(RELEASE_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTANDEM_BUILD_TESTS=OFF
+	cmake --build $(RELEASE_DIR) -j $(JOBS)
+
+demo: build
+	bash examples/demo.sh $(RELEASE_DIR)/apps/tandem
+
+test: deps
+	cmake -S . -B $(TEST_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTANDEM_SANITIZE=ON \
+	  -DTANDEM_WARNINGS_AS_ERRORS=ON
+	cmake --build $(TEST_DIR) -j $(JOBS)
+	cd $(TEST_DIR) && ctest --output-on-failure -j $(JOBS)
+	$(MAKE) --no-print-directory fuzz
+
+# libFuzzer on the BVH reader for a bounded time; any crash, leak or sanitizer report fails.
+fuzz: deps
+	CXX=clang++ cmake -S . -B $(FUZZ_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DTANDEM_BUILD_TESTS=OFF -DTANDEM_BUILD_FUZZERS=ON
+	cmake --build $(FUZZ_DIR) -j $(JOBS) --target bvh_fuzz
+	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/bvh_fuzz $(FUZZ_SECONDS)
+
+bench: deps
+	cmake -S . -B $(BENCH_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTANDEM_BUILD_TESTS=OFF \
+	  -DTANDEM_BUILD_BENCHMARKS=ON
+	cmake --build $(BENCH_DIR) -j $(JOBS)
+	bash benchmarks/run.sh $(BENCH_DIR)
+
+clean:
+	rm -rf build

@@ -1,0 +1,20 @@
+// The tandem CLI's subcommands. Each registers itself on the app and runs when chosen; a run
+// returns the process exit code and prints a one-line reason on failure.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace tandem::apps {
+
+using CommandRunner = std::function<int()>;
+
+// Adds `tandem info` and returns what runs it.
+CommandRunner AddInfoCommand(CLI::App& app);
+// Adds `tandem convert` and returns what runs it.
+CommandRunner AddConvertCommand(CLI::App& app);
+
+// Prints "tandem: <message>" on stderr and returns exit code 1.
+int Fail(const std::string& message);
+
+}  // namespace tandem::apps

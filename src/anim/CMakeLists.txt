@@ -1,0 +1,3 @@
+tandem_add_library(anim
+  SOURCES skeleton.cpp motion.cpp kinematics.cpp sampling.cpp velocity.cpp heading.cpp
+  PUBLIC_LIBS tandem::core)

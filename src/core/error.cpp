@@ -1,0 +1,23 @@
+#include "tandem/core/error.h"
+
+#include <fmt/format.h>
+
+namespace tandem {
+
+std::string Error::message() const {
+  std::string out;
+  if (!where.empty()) out += where + ": ";
+  out += what;
+  if (!why.empty()) out += ": " + why;
+  return out;
+}
+
+Error MakeFileError(std::string what, const std::string& file, int line, int column,
+                    std::string why) {
+  std::string where = file;
+  if (line > 0) where += fmt::format(":{}", line);
+  if (line > 0 && column > 0) where += fmt::format(":{}", column);
+  return Error{std::move(what), std::move(where), std::move(why), line, column};
+}
+
+}  // namespace tandem

@@ -1,0 +1,45 @@
+#include "tandem/core/math.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tandem {
+
+Mat4 Transform::Matrix() const {
+  Mat4 m = Mat4::Identity();
+  m.topLeftCorner<3, 3>() = rotation.toRotationMatrix();
+  m.topRightCorner<3, 1>() = translation;
+  return m;
+}
+
+Vec3 QuatToRotationVector(const Quat& q_in) {
+  // q and -q are the same rotation; pick w >= 0 so the angle is in [0, pi].
+  Quat q = q_in.w() < 0 ? Quat(-q_in.w(), -q_in.x(), -q_in.y(), -q_in.z()) : q_in;
+  const Vec3 v = q.vec();
+  const double s = v.norm();
+  if (s < 1e-12) return 2.0 * v / std::max(q.w(), 1e-300);  // first-order: log q ~ v / w
+  const double angle = 2.0 * std::atan2(s, q.w());
+  return v * (angle / s);
+}
+
+Quat RotationVectorToQuat(const Vec3& v) {
+  const double angle = v.norm();
+  if (angle < 1e-12) return Quat(1.0, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
+  const double half = 0.5 * angle;
+  const Vec3 axis_sin = v * (std::sin(half) / angle);
+  return Quat(std::cos(half), axis_sin.x(), axis_sin.y(), axis_sin.z());
+}
+
+double QuatAngularDistance(const Quat& a, const Quat& b) {
+  return QuatToRotationVector(a.conjugate() * b).norm();
+}
+
+Quat AxisRotation(int axis, double angle) {
+  const double h = 0.5 * angle;
+  const double s = std::sin(h);
+  Quat q(std::cos(h), 0.0, 0.0, 0.0);
+  q.coeffs()[axis] = s;  // coeffs() is (x, y, z, w)
+  return q;
+}
+
+}  // namespace tandem

@@ -1,0 +1,17 @@
+include(GoogleTest)
+
+add_library(tandem_test_support STATIC support/mocap_data.cpp)
+target_include_directories(tandem_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(tandem_test_support PRIVATE
+  TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_link_libraries(tandem_test_support PRIVATE tandem_build_flags)
+
+tandem_add_test(core_test SOURCES core/math_test.cpp core/error_test.cpp LIBS tandem::core)
+tandem_add_test(anim_test
+  SOURCES anim/kinematics_test.cpp anim/sampling_test.cpp anim/velocity_test.cpp
+          anim/heading_test.cpp
+  LIBS tandem::anim)
+tandem_add_test(io_test
+  SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp
+          io/mocap_files_test.cpp io/gltf_export_test.cpp
+  LIBS tandem::io fmt::fmt TinyGLTF::TinyGLTF)
