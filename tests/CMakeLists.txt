@@ -15,3 +15,8 @@ tandem_add_test(io_test
   SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp
           io/mocap_files_test.cpp io/gltf_export_test.cpp
   LIBS tandem::io fmt::fmt TinyGLTF::TinyGLTF)
+
+tandem_add_test(apps_test SOURCES apps/cli_test.cpp
+  LIBS tandem::io nlohmann_json::nlohmann_json)
+target_compile_definitions(apps_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
+add_dependencies(apps_test tandem)

@@ -37,8 +37,8 @@ Pose SampleMotion(const Motion& motion, double t) {
 Motion ResampleMotion(const Motion& motion, double frame_rate) {
   TANDEM_ASSERT(frame_rate > 0.0, "frame rate must be positive");
   Motion out{.skeleton = motion.skeleton, .frame_rate = frame_rate};
-  // a small tolerance keeps the last frame when the durations agree up to rounding
-  const int count = static_cast<int>(std::floor(motion.duration() * frame_rate + 1e-9)) + 1;
+  // a thousandth of a frame of tolerance: file frame times such as 0.0333333 are not exactly 1/30
+  const int count = static_cast<int>(std::floor(motion.duration() * frame_rate + 1e-3)) + 1;
   out.translations.reserve(static_cast<std::size_t>(count) * motion.num_joints());
   out.rotations.reserve(static_cast<std::size_t>(count) * motion.num_joints());
   Pose pose;
@@ -52,8 +52,8 @@ Motion ResampleMotion(const Motion& motion, double frame_rate) {
 Motion ExtractRange(const Motion& motion, double start, double end) {
   TANDEM_ASSERT(motion.num_frames > 0, "cannot cut an empty motion");
   const int last = motion.num_frames - 1;
-  const int f0 = std::clamp(static_cast<int>(std::ceil(start * motion.frame_rate - 1e-9)), 0, last);
-  const int f1 = std::clamp(static_cast<int>(std::floor(end * motion.frame_rate + 1e-9)), f0, last);
+  const int f0 = std::clamp(static_cast<int>(std::ceil(start * motion.frame_rate - 1e-3)), 0, last);
+  const int f1 = std::clamp(static_cast<int>(std::floor(end * motion.frame_rate + 1e-3)), f0, last);
   Motion out{.skeleton = motion.skeleton, .frame_rate = motion.frame_rate};
   const std::size_t n = motion.num_joints();
   out.num_frames = f1 - f0 + 1;

@@ -1,1 +1,60 @@
+#include "tandem/core/math.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace tandem {
+namespace {
+
+TEST(MathTest, RotationVectorRoundTrip) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 axis = Vec3(u(rng), u(rng), u(rng)).normalized();
+    const double angle = std::abs(u(rng)) * kPi * 0.999;
+    const Vec3 v = axis * angle;
+    const Vec3 back = QuatToRotationVector(RotationVectorToQuat(v));
+    EXPECT_LT((back - v).norm(), 1e-12) << "i=" << i;
+  }
+}
+
+TEST(MathTest, RotationVectorTakesShortArcForNegatedQuaternion) {
+  const Quat q = RotationVectorToQuat(Vec3(0.3, 0, 0));
+  const Quat neg(-q.w(), -q.x(), -q.y(), -q.z());
+  EXPECT_LT((QuatToRotationVector(neg) - Vec3(0.3, 0, 0)).norm(), 1e-12);
+}
+
+TEST(MathTest, RotationVectorSmallAngles) {
+  const Vec3 v(1e-14, -2e-14, 3e-14);
+  EXPECT_LT((QuatToRotationVector(RotationVectorToQuat(v)) - v).norm(), 1e-20);
+  EXPECT_EQ(QuatToRotationVector(Quat::Identity()), Vec3::Zero());
+}
+
+TEST(MathTest, AngularDistance) {
+  const Quat a = AxisRotation(2, 0.25);
+  const Quat b = AxisRotation(2, -0.5);
+  EXPECT_NEAR(QuatAngularDistance(a, b), 0.75, 1e-12);
+  EXPECT_NEAR(QuatAngularDistance(a, a), 0.0, 1e-12);
+}
+
+TEST(MathTest, AxisRotationMatchesAngleAxis) {
+  for (int axis = 0; axis < 3; ++axis) {
+    const Quat q = AxisRotation(axis, 0.7);
+    const Quat ref(Eigen::AngleAxisd(0.7, Vec3::Unit(axis)));
+    EXPECT_LT(QuatAngularDistance(q, ref), 1e-12);
+  }
+}
+
+TEST(MathTest, TransformComposeAndInverse) {
+  const Transform a{AxisRotation(2, kPi / 2), Vec3(1, 0, 0)};
+  const Transform b{AxisRotation(0, 0.3), Vec3(0, 2, 0)};
+  const Vec3 p(0.1, 0.2, 0.3);
+  EXPECT_LT(((a * b).Apply(p) - a.Apply(b.Apply(p))).norm(), 1e-12);
+  EXPECT_LT(((a * a.Inverse()).Apply(p) - p).norm(), 1e-12);
+  EXPECT_LT((a.Matrix() * p.homogeneous()).head<3>().isApprox(a.Apply(p)) ? 0.0 : 1.0, 0.5);
+}
+
+}  // namespace
+}  // namespace tandem

@@ -1,0 +1,170 @@
+// The tandem executable end to end: exit codes, one-line errors, --json output, conversions of
+// every shared capture file.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "mocap_data.h"
+#include "tandem/io/bvh.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+std::string Quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+CliRun Tandem(const std::string& args) {
+  const fs::path err_file =
+      fs::temp_directory_path() / ("tandem_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd = Quote(TANDEM_CLI_PATH) + " " + args + " 2>" + Quote(err_file.string());
+  CliRun run;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return run;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) run.out.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (FILE* f = std::fopen(err_file.c_str(), "r")) {
+    while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) run.err.append(buf.data(), n);
+    std::fclose(f);
+  }
+  fs::remove(err_file);
+  return run;
+}
+
+fs::path Example() { return tandem::testing::SourceDir() / "examples" / "walk_wave.bvh"; }
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("tandem_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(CliTest, HelpExitsZero) {
+  for (const char* args : {"--help", "info --help", "convert --help"}) {
+    const CliRun r = Tandem(args);
+    EXPECT_EQ(r.exit_code, 0) << args;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
+  }
+}
+
+TEST_F(CliTest, UsageErrorsAreOneLineAndNonZero) {
+  for (const char* args : {"", "frobnicate", "info", "convert a.bvh", "info x.bvh --scale -2"}) {
+    const CliRun r = Tandem(args);
+    EXPECT_NE(r.exit_code, 0) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+  }
+}
+
+TEST_F(CliTest, InfoJsonOnExample) {
+  const CliRun r = Tandem("info --json " + Quote(Example().string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["joints"], 21);
+  EXPECT_EQ(j["dof"], 66);
+  EXPECT_EQ(j["frames"], 121);
+  EXPECT_NEAR(j["frame_rate"].get<double>(), 30.0, 1e-3);
+  EXPECT_NEAR(j["duration"].get<double>(), 4.0, 1e-3);
+  EXPECT_EQ(j["unit"], "centimetres");
+  EXPECT_NEAR(j["scale"].get<double>(), 0.01, 1e-12);
+  EXPECT_NEAR(j["standing_height_m"].get<double>(), 1.69, 0.01);
+  EXPECT_EQ(j["bounds_min_m"].size(), 3u);
+  EXPECT_GT(j["bounds_max_m"][2].get<double>(), 1.6);
+}
+
+TEST_F(CliTest, InfoHumanReadableAndScaleOverride) {
+  const CliRun r = Tandem("info " + Quote(Example().string()) + " --scale 0.0254");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("inches (0.0254 m per unit, from --scale)"), std::string::npos) << r.out;
+}
+
+TEST_F(CliTest, BadFileGivesOneLineWithPlace) {
+  const fs::path bad = dir_ / "bad.bvh";
+  FILE* f = std::fopen(bad.c_str(), "w");
+  std::fputs("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 1 Wrotation\n}\n", f);
+  std::fclose(f);
+  const CliRun r = Tandem("info " + Quote(bad.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err, "tandem: " + bad.string() +
+                       ":5:12: cannot read BVH: unknown channel name 'Wrotation' (CHANNELS 1 "
+                       "lists 0 so far)\n");
+  const CliRun missing = Tandem("info " + Quote((dir_ / "none.bvh").string()));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("no such file"), std::string::npos);
+}
+
+TEST_F(CliTest, ConvertRangeAndFps) {
+  const fs::path out = dir_ / "cut.bvh";
+  const CliRun r = Tandem("convert " + Quote(Example().string()) + " " + Quote(out.string()) +
+                          " --range 1:3 --fps 60 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 121);
+  EXPECT_NEAR(j["duration"].get<double>(), 2.0, 1e-3);
+  auto clip = tandem::io::ReadBvh(out);
+  ASSERT_TRUE(clip.ok()) << clip.error().message();
+  EXPECT_EQ(clip->motion.num_frames, 121);
+  EXPECT_NEAR(clip->motion.frame_rate, 60.0, 1e-6);
+  EXPECT_EQ(clip->info.unit, tandem::io::LengthUnit::kCentimetres);
+}
+
+TEST_F(CliTest, ConvertRejectsBadArguments) {
+  const std::string in = Quote(Example().string());
+  const std::string out = Quote((dir_ / "x.bvh").string());
+  for (const std::string& args :
+       {"convert " + in + " " + Quote((dir_ / "x.fbx").string()),
+        "convert " + in + " " + out + " --range 3", "convert " + in + " " + out + " --range 3:1",
+        "convert " + in + " " + out + " --range 10:20", "convert " + in + " " + out + " --fps 0",
+        "convert " + in + " " + Quote("/nonexistent/dir/x.bvh")}) {
+    const CliRun r = Tandem(args);
+    EXPECT_NE(r.exit_code, 0) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "x.bvh"));
+}
+
+// The acceptance run: info --json and both conversions on every shared capture file.
+TEST_F(CliTest, EveryCaptureFile) {
+  for (const fs::path& file : tandem::testing::MocapFiles()) {
+    SCOPED_TRACE(file.filename().string());
+    const CliRun info = Tandem("info --json " + Quote(file.string()));
+    ASSERT_EQ(info.exit_code, 0) << info.err;
+    const auto j = nlohmann::json::parse(info.out);
+    for (const char* key : {"joints", "dof", "frames", "frame_rate", "duration", "unit", "scale",
+                            "standing_height_m", "bounds_min_m", "bounds_max_m"}) {
+      EXPECT_TRUE(j.contains(key)) << key;
+    }
+    const fs::path bvh = dir_ / "out.bvh";
+    const fs::path glb = dir_ / "out.glb";
+    const CliRun to_bvh = Tandem("convert " + Quote(file.string()) + " " + Quote(bvh.string()));
+    EXPECT_EQ(to_bvh.exit_code, 0) << to_bvh.err;
+    const CliRun to_glb = Tandem("convert " + Quote(file.string()) + " " + Quote(glb.string()));
+    EXPECT_EQ(to_glb.exit_code, 0) << to_glb.err;
+    auto back = tandem::io::ReadBvh(bvh);
+    ASSERT_TRUE(back.ok()) << back.error().message();
+    EXPECT_EQ(back->motion.num_frames, j["frames"].get<int>());
+    EXPECT_GT(fs::file_size(glb), 1000u);
+  }
+}
+
+}  // namespace
