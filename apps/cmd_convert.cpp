@@ -76,15 +76,18 @@ int RunConvert(const ConvertArgs& args) {
   }
   if (args.fps != 0) motion = anim::ResampleMotion(motion, args.fps);
 
-  Status written = ext == ".bvh"
-                       ? io::WriteBvh(motion, out_path, io::BvhWriteOptions{.scale = clip->info.scale})
-                       : io::WriteGlb(motion, out_path);
+  Status written =
+      ext == ".bvh" ? io::WriteBvh(motion, out_path, io::BvhWriteOptions{.scale = clip->info.scale})
+                    : io::WriteGlb(motion, out_path);
   if (!written) return Fail(written.error().message());
 
   if (args.json) {
-    nlohmann::json j{{"input", args.input},        {"output", args.output},
-                     {"format", ext.substr(1)},    {"frames", motion.num_frames},
-                     {"frame_rate", motion.frame_rate}, {"duration", motion.duration()},
+    nlohmann::json j{{"input", args.input},
+                     {"output", args.output},
+                     {"format", ext.substr(1)},
+                     {"frames", motion.num_frames},
+                     {"frame_rate", motion.frame_rate},
+                     {"duration", motion.duration()},
                      {"joints", motion.num_joints()}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {

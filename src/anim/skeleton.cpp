@@ -8,12 +8,18 @@ namespace tandem::anim {
 
 std::string_view ChannelName(Channel c) {
   switch (c) {
-    case Channel::kXposition: return "Xposition";
-    case Channel::kYposition: return "Yposition";
-    case Channel::kZposition: return "Zposition";
-    case Channel::kXrotation: return "Xrotation";
-    case Channel::kYrotation: return "Yrotation";
-    case Channel::kZrotation: return "Zrotation";
+    case Channel::kXposition:
+      return "Xposition";
+    case Channel::kYposition:
+      return "Yposition";
+    case Channel::kZposition:
+      return "Zposition";
+    case Channel::kXrotation:
+      return "Xrotation";
+    case Channel::kYrotation:
+      return "Yrotation";
+    case Channel::kZrotation:
+      return "Zrotation";
   }
   return "?";
 }

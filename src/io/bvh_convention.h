@@ -16,9 +16,12 @@ inline Vec3 ToFilePosition(const Vec3& p) { return Vec3(p.x(), p.z(), -p.y()); }
 // image of that axis, so frames convert without a quaternion product per joint.
 inline Quat ToWorldAxisRotation(int file_axis, double angle) {
   switch (file_axis) {
-    case 0: return AxisRotation(0, angle);
-    case 1: return AxisRotation(2, angle);
-    default: return AxisRotation(1, -angle);
+    case 0:
+      return AxisRotation(0, angle);
+    case 1:
+      return AxisRotation(2, angle);
+    default:
+      return AxisRotation(1, -angle);
   }
 }
 

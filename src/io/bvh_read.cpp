@@ -190,8 +190,9 @@ class Reader {
   Status Expect(std::string_view keyword, std::string_view context) {
     const Token t = s_.Next();
     if (!EqualsNoCase(t.text, keyword)) {
-      return s_.ErrorAt(t.line, t.column,
-                        fmt::format("expected '{}' {}, found {}", keyword, context, Quoted(t.text)));
+      return s_.ErrorAt(
+          t.line, t.column,
+          fmt::format("expected '{}' {}, found {}", keyword, context, Quoted(t.text)));
     }
     return {};
   }
@@ -212,14 +213,15 @@ class Reader {
   Status ReadHierarchy() {
     const Token first = s_.Next();
     if (!EqualsNoCase(first.text, "HIERARCHY")) {
-      return s_.ErrorAt(first.line, first.column,
-                        fmt::format("expected 'HIERARCHY' at the start, found {}",
-                                    Quoted(first.text)));
+      return s_.ErrorAt(
+          first.line, first.column,
+          fmt::format("expected 'HIERARCHY' at the start, found {}", Quoted(first.text)));
     }
     const Token root = s_.Next();
     if (!EqualsNoCase(root.text, "ROOT")) {
-      return s_.ErrorAt(root.line, root.column,
-                        fmt::format("expected 'ROOT' after HIERARCHY, found {}", Quoted(root.text)));
+      return s_.ErrorAt(
+          root.line, root.column,
+          fmt::format("expected 'ROOT' after HIERARCHY, found {}", Quoted(root.text)));
     }
     if (auto st = ReadJoint(-1, root); !st) return st;
 
@@ -231,17 +233,17 @@ class Reader {
     if (next.text == "}") {
       return s_.ErrorAt(next.line, next.column, "unbalanced braces: '}' without a matching '{'");
     }
-    return s_.ErrorAt(next.line, next.column,
-                      fmt::format("expected 'MOTION' after the hierarchy, found {}",
-                                  Quoted(next.text)));
+    return s_.ErrorAt(
+        next.line, next.column,
+        fmt::format("expected 'MOTION' after the hierarchy, found {}", Quoted(next.text)));
   }
 
   // Reads "NAME { OFFSET .. CHANNELS .. (JOINT ..)* (End Site {..})? }" after ROOT/JOINT, with an
   // explicit stack so that deep nesting cannot overflow the call stack.
   Status ReadJoint(int parent, const Token& keyword) {
     struct Open {
-      int joint;       // -1 for an End Site block
-      Token brace;     // where its '{' was, for unbalanced-brace errors
+      int joint;    // -1 for an End Site block
+      Token brace;  // where its '{' was, for unbalanced-brace errors
     };
     std::vector<Open> stack;
     auto begin_joint = [&](int parent_index, const Token& kw) -> Status {
@@ -250,9 +252,9 @@ class Reader {
         return s_.ErrorAt(kw.line, kw.column, fmt::format("{} needs a joint name", kw.text));
       }
       if (static_cast<int>(joints_.size()) >= options_.max_joints) {
-        return s_.ErrorAt(name.line, name.column,
-                          fmt::format("more than {} joints (the reader's limit)",
-                                      options_.max_joints));
+        return s_.ErrorAt(
+            name.line, name.column,
+            fmt::format("more than {} joints (the reader's limit)", options_.max_joints));
       }
       for (const RawJoint& j : joints_) {
         if (j.name == name.text) {
@@ -262,9 +264,9 @@ class Reader {
       }
       const Token brace = s_.Next();
       if (brace.text != "{") {
-        return s_.ErrorAt(brace.line, brace.column,
-                          fmt::format("expected '{{' after joint '{}', found {}", name.text,
-                                      Quoted(brace.text)));
+        return s_.ErrorAt(
+            brace.line, brace.column,
+            fmt::format("expected '{{' after joint '{}', found {}", name.text, Quoted(brace.text)));
       }
       joints_.push_back(RawJoint{.name = std::string(name.text), .parent = parent_index});
       const int index = static_cast<int>(joints_.size()) - 1;
@@ -340,9 +342,9 @@ class Reader {
                                            count_tok.text.data() + count_tok.text.size(), count);
     if (ec != std::errc() || ptr != count_tok.text.data() + count_tok.text.size() || count < 0 ||
         count > 6) {
-      return s_.ErrorAt(count_tok.line, count_tok.column,
-                        fmt::format("CHANNELS needs a count from 0 to 6, found {}",
-                                    Quoted(count_tok.text)));
+      return s_.ErrorAt(
+          count_tok.line, count_tok.column,
+          fmt::format("CHANNELS needs a count from 0 to 6, found {}", Quoted(count_tok.text)));
     }
     int rotations = 0;
     bool seen_position[3] = {false, false, false};
@@ -408,8 +410,8 @@ class Reader {
       info_.unit = LengthUnit::kCustom;
       info_.scale = *options_.scale;
       info_.scale_from_user = true;
-      for (LengthUnit u : {LengthUnit::kMetres, LengthUnit::kCentimetres, LengthUnit::kInches,
-                           LengthUnit::kCmu}) {
+      for (LengthUnit u :
+           {LengthUnit::kMetres, LengthUnit::kCentimetres, LengthUnit::kInches, LengthUnit::kCmu}) {
         if (std::abs(LengthUnitScale(u) - *options_.scale) < 1e-12) info_.unit = u;
       }
       return;
@@ -421,8 +423,8 @@ class Reader {
       return;
     }
     double best_error = std::numeric_limits<double>::infinity();
-    for (LengthUnit u : {LengthUnit::kMetres, LengthUnit::kCentimetres, LengthUnit::kInches,
-                         LengthUnit::kCmu}) {
+    for (LengthUnit u :
+         {LengthUnit::kMetres, LengthUnit::kCentimetres, LengthUnit::kInches, LengthUnit::kCmu}) {
       const double error = std::abs(std::log(height * LengthUnitScale(u) / 1.7));
       if (error < best_error) {
         best_error = error;
@@ -453,15 +455,16 @@ class Reader {
     const Token n = s_.Next();
     long long frames = -1;
     const auto [ptr, ec] = std::from_chars(n.text.data(), n.text.data() + n.text.size(), frames);
-    if (ec == std::errc::result_out_of_range || (ec == std::errc() && frames > options_.max_frames)) {
+    if (ec == std::errc::result_out_of_range ||
+        (ec == std::errc() && frames > options_.max_frames)) {
       return s_.ErrorAt(n.line, n.column,
-                        fmt::format("frame count {} is over the limit of {}",
-                                    n.text.substr(0, 40), options_.max_frames));
+                        fmt::format("frame count {} is over the limit of {}", n.text.substr(0, 40),
+                                    options_.max_frames));
     }
     if (ec != std::errc() || ptr != n.text.data() + n.text.size() || frames < 1) {
-      return s_.ErrorAt(n.line, n.column,
-                        fmt::format("'Frames:' needs a whole number of at least 1, found {}",
-                                    Quoted(n.text)));
+      return s_.ErrorAt(
+          n.line, n.column,
+          fmt::format("'Frames:' needs a whole number of at least 1, found {}", Quoted(n.text)));
     }
     declared_frames_ = static_cast<int>(frames);
 
@@ -472,14 +475,14 @@ class Reader {
       if (EqualsNoCase(time.text, "Time")) {
         if (auto st = Expect(":", "after 'Frame Time'"); !st) return st;
       } else if (!EqualsNoCase(time.text, "Time:")) {
-        return s_.ErrorAt(time.line, time.column,
-                          fmt::format("expected 'Time:' after 'Frame', found {}",
-                                      Quoted(time.text)));
+        return s_.ErrorAt(
+            time.line, time.column,
+            fmt::format("expected 'Time:' after 'Frame', found {}", Quoted(time.text)));
       }
     } else if (!EqualsNoCase(t.text, "FrameTime:")) {
-      return s_.ErrorAt(t.line, t.column,
-                        fmt::format("expected 'Frame Time:' after the frame count, found {}",
-                                    Quoted(t.text)));
+      return s_.ErrorAt(
+          t.line, t.column,
+          fmt::format("expected 'Frame Time:' after the frame count, found {}", Quoted(t.text)));
     }
     s_.SkipSpace();
     double frame_time = 0;
@@ -492,9 +495,9 @@ class Reader {
       return error;
     }
     if (!(frame_time > 0) || frame_time > 3600) {
-      return s_.ErrorAt(line, column,
-                        fmt::format("'Frame Time:' must be between 0 and 3600 s, found {}",
-                                    frame_time));
+      return s_.ErrorAt(
+          line, column,
+          fmt::format("'Frame Time:' must be between 0 and 3600 s, found {}", frame_time));
     }
     info_.frame_time = frame_time;
     s_.SkipBlanks();
@@ -534,17 +537,19 @@ class Reader {
         s_.SkipBlanks();
       }
       if (s_.AtEnd()) {
-        return s_.ErrorHere(fmt::format("file ends after {} frame lines, but 'Frames:' (line {}) "
-                                        "says {}",
-                                        frames, frames_line_, declared_frames_));
+        return s_.ErrorHere(
+            fmt::format("file ends after {} frame lines, but 'Frames:' (line {}) "
+                        "says {}",
+                        frames, frames_line_, declared_frames_));
       }
       const int line = s_.line();
       int count = 0;
       while (!s_.AtLineEnd()) {
         if (count == num_channels_) {
-          return s_.ErrorHere(fmt::format("frame line has more than the {} values the "
-                                          "hierarchy's channels need",
-                                          num_channels_));
+          return s_.ErrorHere(
+              fmt::format("frame line has more than the {} values the "
+                          "hierarchy's channels need",
+                          num_channels_));
         }
         Error error;
         if (!s_.Number(values[count], error)) return error;
@@ -570,9 +575,9 @@ class Reader {
     // anything after the declared frames is kept out, but the user should know
     s_.SkipSpace();
     if (!s_.AtEnd()) {
-      info_.warnings.push_back(fmt::format(
-          "text after the {} frames that 'Frames:' declares was ignored (from line {})", frames,
-          s_.line()));
+      info_.warnings.push_back(
+          fmt::format("text after the {} frames that 'Frames:' declares was ignored (from line {})",
+                      frames, s_.line()));
     }
     clip_.info = info_;
     return {};
@@ -586,9 +591,9 @@ class Reader {
       sk.parents.push_back(j.parent);
       sk.rest_offsets.push_back(bvh::ToWorldPosition(j.offset) * scale);
       sk.channels.push_back(j.channels);
-      sk.end_sites.push_back(j.end_site ? std::optional<Vec3>(bvh::ToWorldPosition(*j.end_site) *
-                                                              scale)
-                                        : std::nullopt);
+      sk.end_sites.push_back(j.end_site
+                                 ? std::optional<Vec3>(bvh::ToWorldPosition(*j.end_site) * scale)
+                                 : std::nullopt);
     }
   }
 
@@ -665,22 +670,32 @@ class Reader {
 
 std::string_view LengthUnitName(LengthUnit unit) {
   switch (unit) {
-    case LengthUnit::kMetres: return "metres";
-    case LengthUnit::kCentimetres: return "centimetres";
-    case LengthUnit::kInches: return "inches";
-    case LengthUnit::kCmu: return "cmu";
-    case LengthUnit::kCustom: return "custom";
+    case LengthUnit::kMetres:
+      return "metres";
+    case LengthUnit::kCentimetres:
+      return "centimetres";
+    case LengthUnit::kInches:
+      return "inches";
+    case LengthUnit::kCmu:
+      return "cmu";
+    case LengthUnit::kCustom:
+      return "custom";
   }
   return "?";
 }
 
 double LengthUnitScale(LengthUnit unit) {
   switch (unit) {
-    case LengthUnit::kMetres: return 1.0;
-    case LengthUnit::kCentimetres: return 0.01;
-    case LengthUnit::kInches: return 0.0254;
-    case LengthUnit::kCmu: return 0.0254 / 0.45;
-    case LengthUnit::kCustom: return 0.0;
+    case LengthUnit::kMetres:
+      return 1.0;
+    case LengthUnit::kCentimetres:
+      return 0.01;
+    case LengthUnit::kInches:
+      return 0.0254;
+    case LengthUnit::kCmu:
+      return 0.0254 / 0.45;
+    case LengthUnit::kCustom:
+      return 0.0;
   }
   return 0.0;
 }
@@ -688,14 +703,14 @@ double LengthUnitScale(LengthUnit unit) {
 Result<BvhClip> ParseBvh(std::string_view text, std::string_view source_name,
                          const BvhReadOptions& options) {
   if (options.scale && !(*options.scale > 0 && std::isfinite(*options.scale))) {
-    return Error{std::string(kWhat), std::string(source_name),
-                 fmt::format("scale must be a positive number of metres per unit, got {}",
-                             *options.scale)};
+    return Error{
+        std::string(kWhat), std::string(source_name),
+        fmt::format("scale must be a positive number of metres per unit, got {}", *options.scale)};
   }
   if (text.size() > options.max_file_bytes) {
-    return Error{std::string(kWhat), std::string(source_name),
-                 fmt::format("{} bytes is over the limit of {} bytes", text.size(),
-                             options.max_file_bytes)};
+    return Error{
+        std::string(kWhat), std::string(source_name),
+        fmt::format("{} bytes is over the limit of {} bytes", text.size(), options.max_file_bytes)};
   }
   if (text.find('\0') != std::string_view::npos) {
     // a NUL byte means a binary file; say so rather than reporting a confusing token

@@ -50,11 +50,11 @@ struct BvhReadOptions {
 
 struct BvhInfo {
   LengthUnit unit = LengthUnit::kMetres;
-  double scale = 1.0;                  // [m per file unit] applied to every length
-  bool scale_from_user = false;        // true if BvhReadOptions::scale chose it
-  double rest_height_file_units = 0;   // standing height of the rest pose, in file units
-  double frame_time = 0;               // [s] as the file states it
-  std::vector<std::string> warnings;   // things accepted but worth telling the user
+  double scale = 1.0;                 // [m per file unit] applied to every length
+  bool scale_from_user = false;       // true if BvhReadOptions::scale chose it
+  double rest_height_file_units = 0;  // standing height of the rest pose, in file units
+  double frame_time = 0;              // [s] as the file states it
+  std::vector<std::string> warnings;  // things accepted but worth telling the user
 };
 
 struct BvhClip {
