@@ -20,3 +20,20 @@ tandem_add_test(apps_test SOURCES apps/cli_test.cpp
   LIBS tandem::io nlohmann_json::nlohmann_json)
 target_compile_definitions(apps_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
 add_dependencies(apps_test tandem)
+
+# Every public header compiles on its own (nothing it needs comes from an earlier include).
+file(GLOB_RECURSE tandem_public_headers RELATIVE ${PROJECT_SOURCE_DIR}/include
+     ${PROJECT_SOURCE_DIR}/include/tandem/*.h)
+set(header_check_sources)
+foreach(header ${tandem_public_headers})
+  string(MAKE_C_IDENTIFIER ${header} header_id)
+  set(tu ${CMAKE_CURRENT_BINARY_DIR}/header_check/${header_id}.cpp)
+  file(CONFIGURE OUTPUT ${tu} CONTENT "#include \"${header}\"\n")
+  list(APPEND header_check_sources ${tu})
+endforeach()
+add_library(tandem_header_check OBJECT ${header_check_sources})
+target_link_libraries(tandem_header_check PRIVATE tandem::io tandem_build_flags)
+
+# Modules include only the modules below them (architecture.md's dependency table).
+add_test(NAME module_layering
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.sh ${PROJECT_SOURCE_DIR})
