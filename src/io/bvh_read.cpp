@@ -12,10 +12,10 @@
 #include <limits>
 #include <string>
 
-#include "bvh_convention.h"
 #include "tandem/anim/kinematics.h"
 #include "tandem/io/bvh.h"
 #include "tandem/io/file.h"
+#include "y_up.h"
 
 namespace tandem::io {
 namespace {
@@ -384,11 +384,11 @@ class Reader {
       const RawJoint& j = joints_[i];
       probe.names.push_back(j.name);
       probe.parents.push_back(j.parent);
-      probe.rest_offsets.push_back(bvh::ToWorldPosition(j.offset));
+      probe.rest_offsets.push_back(yup::ToWorldPosition(j.offset));
       probe.channels.push_back({});
-      probe.end_sites.push_back(j.end_site ? std::optional<Vec3>(bvh::ToWorldPosition(*j.end_site))
+      probe.end_sites.push_back(j.end_site ? std::optional<Vec3>(yup::ToWorldPosition(*j.end_site))
                                            : std::nullopt);
-      pose.translations.push_back(bvh::ToWorldPosition(plans_[i].Translation(first_frame)));
+      pose.translations.push_back(yup::ToWorldPosition(plans_[i].Translation(first_frame)));
       pose.rotations.push_back(plans_[i].Rotation(first_frame));
     }
     const std::vector<Transform> world = anim::ForwardKinematics(probe, pose);
@@ -589,10 +589,10 @@ class Reader {
     for (const RawJoint& j : joints_) {
       sk.names.push_back(j.name);
       sk.parents.push_back(j.parent);
-      sk.rest_offsets.push_back(bvh::ToWorldPosition(j.offset) * scale);
+      sk.rest_offsets.push_back(yup::ToWorldPosition(j.offset) * scale);
       sk.channels.push_back(j.channels);
       sk.end_sites.push_back(j.end_site
-                                 ? std::optional<Vec3>(bvh::ToWorldPosition(*j.end_site) * scale)
+                                 ? std::optional<Vec3>(yup::ToWorldPosition(*j.end_site) * scale)
                                  : std::nullopt);
     }
   }
@@ -619,7 +619,7 @@ class Reader {
   void AppendFrame(const std::vector<double>& values) {
     anim::Motion& motion = clip_.motion;
     for (const JointPlan& plan : plans_) {
-      motion.translations.push_back(bvh::ToWorldPosition(plan.Translation(values)) * info_.scale);
+      motion.translations.push_back(yup::ToWorldPosition(plan.Translation(values)) * info_.scale);
       motion.rotations.push_back(plan.Rotation(values));
     }
   }
@@ -648,7 +648,7 @@ class Reader {
       constexpr double kDegToRad = kPi / 180.0;
       Quat q = Quat::Identity();
       for (const auto& [value, axis] : rotations) {
-        q = q * bvh::ToWorldAxisRotation(axis, values[value] * kDegToRad);
+        q = q * yup::ToWorldAxisRotation(axis, values[value] * kDegToRad);
       }
       return q;
     }

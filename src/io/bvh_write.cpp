@@ -5,9 +5,9 @@
 #include <cmath>
 #include <string>
 
-#include "bvh_convention.h"
 #include "tandem/io/bvh.h"
 #include "tandem/io/file.h"
+#include "y_up.h"
 
 namespace tandem::io {
 namespace {
@@ -146,7 +146,7 @@ Result<std::string> FormatBvh(const anim::Motion& motion, const BvhWriteOptions&
     out += "{\n";
     Indent(out, depth + 1);
     out += "OFFSET";
-    const Vec3 offset = bvh::ToFilePosition(sk.rest_offsets[j]) * inv_scale;
+    const Vec3 offset = yup::ToFilePosition(sk.rest_offsets[j]) * inv_scale;
     for (int k = 0; k < 3; ++k) {
       out += ' ';
       AppendNumber(out, offset[k], length_decimals);
@@ -166,7 +166,7 @@ Result<std::string> FormatBvh(const anim::Motion& motion, const BvhWriteOptions&
       out += "{\n";
       Indent(out, depth + 2);
       out += "OFFSET";
-      const Vec3 tip = bvh::ToFilePosition(*sk.end_sites[j]) * inv_scale;
+      const Vec3 tip = yup::ToFilePosition(*sk.end_sites[j]) * inv_scale;
       for (int k = 0; k < 3; ++k) {
         out += ' ';
         AppendNumber(out, tip[k], length_decimals);
@@ -191,7 +191,7 @@ Result<std::string> FormatBvh(const anim::Motion& motion, const BvhWriteOptions&
       if (!anim::IsPositionChannel(c)) axes.push_back(anim::ChannelAxis(c));
     }
     tracks.emplace_back(std::move(axes));
-    offsets_file[j] = bvh::ToFilePosition(sk.rest_offsets[j]) * inv_scale;
+    offsets_file[j] = yup::ToFilePosition(sk.rest_offsets[j]) * inv_scale;
   }
 
   const auto translations = motion.translation_frames();
@@ -199,9 +199,9 @@ Result<std::string> FormatBvh(const anim::Motion& motion, const BvhWriteOptions&
   for (int f = 0; f < motion.num_frames; ++f) {
     bool first_value = true;
     for (int j = 0; j < nj; ++j) {
-      const Vec3 p = bvh::ToFilePosition(translations(f, j)) * inv_scale;
+      const Vec3 p = yup::ToFilePosition(translations(f, j)) * inv_scale;
       double angles[3] = {0, 0, 0};
-      if (!tracks[j].Solve(bvh::ToFileRotation(rotations(f, j)), angles)) {
+      if (!tracks[j].Solve(yup::ToFileRotation(rotations(f, j)), angles)) {
         return Error{std::string(kWhat), fmt::format("joint '{}'", sk.names[j]),
                      "its rotation channels repeat an axis back to back and cannot express "
                      "a general rotation"};

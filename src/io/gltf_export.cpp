@@ -14,6 +14,7 @@
 
 #include "tandem/io/file.h"
 #include "tandem/io/gltf.h"
+#include "y_up.h"
 
 namespace tandem::io {
 namespace {
@@ -24,10 +25,6 @@ constexpr std::size_t kMaxBinaryBytes = std::numeric_limits<std::int32_t>::max()
 // [m] a non-root joint whose translation stays this close to its rest offset gets no channel:
 // rigs with position channels on every joint carry sub-micron noise (1e-6 cm in Bandai's files)
 constexpr double kStaticTranslationTolerance = 1e-6;
-
-// World (Z up) to glTF (Y up): the inverse of the BVH reader's turn, so both files agree.
-Vec3 ToGltfPosition(const Vec3& p) { return {p.x(), p.z(), -p.y()}; }
-Quat ToGltfRotation(const Quat& q) { return {q.w(), q.x(), q.z(), -q.y()}; }
 
 Error MotionError(std::string where, std::string why) {
   return Error{std::string(kWhat), std::move(where), std::move(why)};
@@ -139,7 +136,7 @@ std::vector<int> AddNodes(const anim::Skeleton& sk, const GltfExportOptions& opt
   for (int j = 0; j < n; ++j) {
     tinygltf::Node& node = model.nodes[j];
     node.name = sk.names[j];
-    const Vec3 t = ToGltfPosition(sk.rest_offsets[j]);
+    const Vec3 t = yup::ToFilePosition(sk.rest_offsets[j]);
     node.translation = {t.x(), t.y(), t.z()};
     // children in index order, the order the skeleton lists them
     if (sk.parents[j] >= 0) model.nodes[sk.parents[j]].children.push_back(j);
@@ -151,7 +148,7 @@ std::vector<int> AddNodes(const anim::Skeleton& sk, const GltfExportOptions& opt
       if (!sk.end_sites[j]) continue;
       tinygltf::Node tip;
       tip.name = sk.names[j] + "_end";
-      const Vec3 t = ToGltfPosition(*sk.end_sites[j]);
+      const Vec3 t = yup::ToFilePosition(*sk.end_sites[j]);
       tip.translation = {t.x(), t.y(), t.z()};
       const int index = static_cast<int>(model.nodes.size());
       model.nodes.push_back(std::move(tip));
@@ -231,7 +228,7 @@ void AddAnimation(const anim::Motion& motion, const std::vector<float>& times,
   std::vector<float> translations;
   translations.reserve(moving.size() * nf * 3);
   for (int j : moving) {
-    for (int f = 0; f < nf; ++f) AppendVec3(translations, ToGltfPosition(tr(f, j)));
+    for (int f = 0; f < nf; ++f) AppendVec3(translations, yup::ToFilePosition(tr(f, j)));
   }
   const int translation_view = bin.AddView(translations, "translations");
   for (std::size_t k = 0; k < moving.size(); ++k) {
@@ -246,7 +243,7 @@ void AddAnimation(const anim::Motion& motion, const std::vector<float>& times,
   for (int j = 0; j < n; ++j) {
     Quat previous = Quat::Identity();
     for (int f = 0; f < nf; ++f) {
-      Quat q = ToGltfRotation(rot(f, j)).normalized();
+      Quat q = yup::ToFileRotation(rot(f, j)).normalized();
       // q and -q are the same rotation, but component-wise LINEAR would turn the long way
       if (f > 0 && q.dot(previous) < 0.0) q.coeffs() = -q.coeffs();
       previous = q;

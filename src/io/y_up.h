@@ -1,13 +1,11 @@
-// BVH's frame (Y up) to Tandem's world frame (Z up) and back: a +90 degree turn about X, which
-// takes the file's +Y to +Z and its +Z to -Y. Module-private to io.
+// Y-up file frames (BVH, glTF) to Tandem's world frame (Z up) and back: a +90 degree turn about
+// X, which takes the file's +Y to +Z and its +Z to -Y. The one place io converts axes, so every
+// format agrees. Module-private to io.
 #pragma once
 
 #include "tandem/core/math.h"
 
-namespace tandem::io::bvh {
-
-// The file-to-world rotation C: x_w = C x_file.
-inline Quat FileToWorld() { return Quat(Eigen::AngleAxisd(kPi / 2, Vec3::UnitX())); }
+namespace tandem::io::yup {
 
 inline Vec3 ToWorldPosition(const Vec3& p) { return Vec3(p.x(), -p.z(), p.y()); }
 inline Vec3 ToFilePosition(const Vec3& p) { return Vec3(p.x(), p.z(), -p.y()); }
@@ -31,4 +29,4 @@ inline Quat ToFileRotation(const Quat& q_w) {
   return Quat(q_w.w(), q_w.x(), q_w.z(), -q_w.y());
 }
 
-}  // namespace tandem::io::bvh
+}  // namespace tandem::io::yup
