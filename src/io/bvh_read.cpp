@@ -494,10 +494,11 @@ class Reader {
       error.why = "'Frame Time:' " + error.why;
       return error;
     }
-    if (!(frame_time > 0) || frame_time > 3600) {
+    // a microsecond at least: 1 / frame_time must be a finite frame rate
+    if (!(frame_time >= 1e-6) || frame_time > 3600) {
       return s_.ErrorAt(
           line, column,
-          fmt::format("'Frame Time:' must be between 0 and 3600 s, found {}", frame_time));
+          fmt::format("'Frame Time:' must be between 1e-06 and 3600 s, found {}", frame_time));
     }
     info_.frame_time = frame_time;
     s_.SkipBlanks();
@@ -551,8 +552,7 @@ class Reader {
                           "hierarchy's channels need",
                           num_channels_));
         }
-        Error error;
-        if (!s_.Number(values[count], error)) return error;
+        if (!s_.Number(values[count], number_error_)) return number_error_;
         ++count;
         s_.SkipBlanks();
       }
@@ -662,6 +662,7 @@ class Reader {
   int declared_frames_ = 0;
   int frames_line_ = 0;
   Token last_brace_;
+  Error number_error_;  // reused, so the hot loop does not construct an Error per value
   BvhInfo info_;
   BvhClip clip_;
 };

@@ -105,7 +105,10 @@ std::vector<Case> Cases() {
       {"MissingFrameTime", Replace(kValid, "Frame Time: 0.5\n", ""), 18, 1,
        "expected 'Frame Time:'"},
       {"ZeroFrameTime", Replace(kValid, "Frame Time: 0.5", "Frame Time: 0"), 18, 13,
-       "must be between 0 and 3600 s"},
+       "must be between 1e-06 and 3600 s"},
+      // found by the fuzzer: 1 / 1e-320 is an infinite frame rate
+      {"DenormalFrameTime", Replace(kValid, "Frame Time: 0.5", "Frame Time: 1e-320"), 18, 13,
+       "must be between 1e-06 and 3600 s, found 1e-320"},
       {"TooFewValues", Replace(kValid, "1 2 3 90 0 0 0 0 0", "1 2 3 90 0 0 0 0"), 20, 17,
        "frame line has 8 values, but the hierarchy's channels need 9"},
       {"TooManyValues", Replace(kValid, "1 2 3 0 0 0 0 0 0", "1 2 3 0 0 0 0 0 0 7"), 19, 19,
