@@ -1,0 +1,23 @@
+# libFuzzer targets. They need clang: libFuzzer is part of clang's compiler-rt.
+#
+# Everything Tandem compiles in this build is instrumented through tandem_build_flags (coverage
+# for libFuzzer plus ASan/UBSan), so the reader and writer under test report their own bugs and
+# every executable of the build (the CLI too) still links. UBSan findings abort instead of
+# printing and going on, so libFuzzer sees them as crashes. Asserts (TANDEM_ASSERT, Eigen's) stay
+# on whatever the build type: -UNDEBUG comes after CMAKE_CXX_FLAGS_<CONFIG>'s -DNDEBUG.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(WARNING "TANDEM_BUILD_FUZZERS needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}: "
+                  "no fuzz targets")
+  return()
+endif()
+
+target_compile_options(tandem_build_flags INTERFACE
+  -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+  -fno-omit-frame-pointer -UNDEBUG)
+target_link_options(tandem_build_flags INTERFACE -fsanitize=address,undefined)
+
+# bvh_fuzz: ParseBvh on arbitrary bytes; a parsed clip must survive FormatBvh -> ParseBvh.
+add_executable(bvh_fuzz bvh_fuzz.cpp)
+target_link_libraries(bvh_fuzz PRIVATE tandem::io tandem::anim tandem::core tandem_build_flags)
+target_compile_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
