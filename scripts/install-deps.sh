@@ -9,6 +9,7 @@ packages=(
   libspdlog-dev libfmt-dev libtinygltf-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libassimp-dev
+  libmujoco-dev libqhull-dev
 )
 
 missing=()

@@ -9,8 +9,8 @@ target_link_libraries(tandem_test_support PRIVATE tandem_build_flags)
 tandem_add_test(core_test SOURCES core/math_test.cpp core/error_test.cpp LIBS tandem::core)
 tandem_add_test(anim_test
   SOURCES anim/kinematics_test.cpp anim/sampling_test.cpp anim/velocity_test.cpp
-          anim/heading_test.cpp
-  LIBS tandem::anim)
+          anim/heading_test.cpp anim/body_model_test.cpp
+  LIBS tandem::anim tandem::io)
 tandem_add_test(io_test
   SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp
           io/mocap_files_test.cpp io/gltf_export_test.cpp
@@ -37,3 +37,6 @@ target_link_libraries(tandem_header_check PRIVATE tandem::io tandem_build_flags)
 # Modules include only the modules below them (architecture.md's dependency table).
 add_test(NAME module_layering
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.sh ${PROJECT_SOURCE_DIR})
+
+tandem_add_test(physics_test SOURCES physics/world_test.cpp
+  LIBS tandem::physics tandem::io)

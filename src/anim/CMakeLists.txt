@@ -1,3 +1,5 @@
 tandem_add_library(anim
   SOURCES skeleton.cpp motion.cpp kinematics.cpp sampling.cpp velocity.cpp heading.cpp
-  PUBLIC_LIBS tandem::core)
+          body_model.cpp
+  PUBLIC_LIBS tandem::core
+  PRIVATE_LIBS fmt::fmt)

@@ -1,0 +1,517 @@
+#include "tandem/anim/body_model.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <functional>
+#include <optional>
+
+namespace tandem::anim {
+namespace {
+
+constexpr double kDeg = kPi / 180.0;
+constexpr double kTissueDensity = 1000.0;  // [kg/m^3] close to the body's mean density
+
+// clang-format off
+// mass fractions: de Leva (1996) Table 4, male; the trunk's three parts are the lower, middle and
+// upper trunk. Ranges and strengths are round figures of adult joint ranges of motion and peak
+// isometric torques, scaled later by total mass / 70 kg.
+constexpr SegmentTraits kTraits[kNumSegments] = {
+    {0.1117, BodyJointKind::kFree,  0.0,        0.0},    // pelvis (lower trunk)
+    {0.1633, BodyJointKind::kBall,  40 * kDeg,  300.0},  // abdomen (middle trunk)
+    {0.1596, BodyJointKind::kBall,  40 * kDeg,  300.0},  // thorax (upper trunk)
+    {0.0694, BodyJointKind::kBall,  60 * kDeg,  50.0},   // head and neck
+    {0.0271, BodyJointKind::kBall,  160 * kDeg, 100.0},  // upper arm
+    {0.0162, BodyJointKind::kHinge, 150 * kDeg, 80.0},   // forearm (elbow)
+    {0.0061, BodyJointKind::kBall,  80 * kDeg,  20.0},   // hand (wrist)
+    {0.0271, BodyJointKind::kBall,  160 * kDeg, 100.0},
+    {0.0162, BodyJointKind::kHinge, 150 * kDeg, 80.0},
+    {0.0061, BodyJointKind::kBall,  80 * kDeg,  20.0},
+    {0.1416, BodyJointKind::kBall,  120 * kDeg, 250.0},  // thigh (hip)
+    {0.0433, BodyJointKind::kHinge, 150 * kDeg, 200.0},  // shank (knee)
+    {0.0137, BodyJointKind::kBall,  50 * kDeg,  120.0},  // foot (ankle)
+    {0.1416, BodyJointKind::kBall,  120 * kDeg, 250.0},
+    {0.0433, BodyJointKind::kHinge, 150 * kDeg, 200.0},
+    {0.0137, BodyJointKind::kBall,  50 * kDeg,  120.0},
+};
+constexpr std::string_view kSegmentNames[kNumSegments] = {
+    "pelvis", "abdomen", "thorax", "head", "upper_arm_l", "forearm_l", "hand_l", "upper_arm_r",
+    "forearm_r", "hand_r", "thigh_l", "shank_l", "foot_l", "thigh_r", "shank_r", "foot_r"};
+// clang-format on
+
+// Lower-case name without a namespace prefix ("mixamorig:LeftArm" -> "leftarm") or the iClone
+// "CC_Base_" prefix.
+std::string Normalize(std::string_view name) {
+  if (const auto colon = name.rfind(':'); colon != std::string_view::npos) {
+    name = name.substr(colon + 1);
+  }
+  std::string s(name);
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (s.rfind("cc_base_", 0) == 0) s = s.substr(8);
+  return s;
+}
+
+bool Contains(const std::string& s, std::initializer_list<std::string_view> words) {
+  return std::any_of(words.begin(), words.end(),
+                     [&](std::string_view w) { return s.find(w) != std::string::npos; });
+}
+
+// Which side a joint name says: +1 left, -1 right, 0 neither.
+int NameSide(std::string_view original) {
+  const std::string s = Normalize(original);
+  std::string_view raw = original;
+  if (const auto colon = raw.rfind(':'); colon != std::string_view::npos) {
+    raw = raw.substr(colon + 1);
+  }
+  if (Contains(s, {"left"})) return 1;
+  if (Contains(s, {"right"})) return -1;
+  auto token_side = [&](char c) {
+    // "l_", "_l", "_l_", ".l", "l." and camel case "lShldr"/"LHipJoint"
+    const std::string lower(1, c);
+    if (s.rfind(lower + "_", 0) == 0 || s.rfind(lower + ".", 0) == 0) return true;
+    if (s.size() >= 2 && (s.ends_with("_" + lower) || s.ends_with("." + lower))) return true;
+    if (s.find("_" + lower + "_") != std::string::npos) return true;
+    return raw.size() >= 2 && std::tolower(static_cast<unsigned char>(raw[0])) == c &&
+           std::isupper(static_cast<unsigned char>(raw[1]));
+  };
+  if (token_side('l')) return 1;
+  if (token_side('r')) return -1;
+  // all lower case, as in the CMU ASF/AMC names: "lhumerus", "rfemur"
+  static constexpr std::string_view kParts[] = {
+      "hip",     "femur", "tibia",    "foot",     "toe",      "clavicle", "humerus", "radius",
+      "wrist",   "hand",  "finger",   "thumb",    "shoulder", "shldr",    "arm",     "forearm",
+      "leg",     "upleg", "knee",     "ankle",    "elbow",    "thigh",    "shin",    "collar",
+      "buttock", "calf",  "upperarm", "lowerarm", "ulna"};
+  if (s.size() > 1 && (s[0] == 'l' || s[0] == 'r')) {
+    const std::string_view rest = std::string_view(s).substr(1);
+    for (std::string_view part : kParts) {
+      if (rest.starts_with(part)) return s[0] == 'l' ? 1 : -1;
+    }
+  }
+  return 0;
+}
+
+bool IsFinger(const std::string& s) {
+  return Contains(s, {"thumb", "index", "middle", "mid", "ring", "pinky", "finger", "tip", "end"});
+}
+bool IsHelper(const std::string& s) { return Contains(s, {"twist", "share", "roll", "end"}); }
+
+int Depth(const Skeleton& sk, int j) {
+  int d = 0;
+  while (sk.parents[j] >= 0) {
+    j = sk.parents[j];
+    ++d;
+  }
+  return d;
+}
+
+// Path from `top` (exclusive) down to `bottom` (inclusive), top first; empty if `top` is not an
+// ancestor of `bottom`.
+std::vector<int> Chain(const Skeleton& sk, int top, int bottom) {
+  std::vector<int> path;
+  for (int j = bottom; j != top; j = sk.parents[j]) {
+    if (j < 0) return {};
+    path.push_back(j);
+  }
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+int CommonAncestor(const Skeleton& sk, int a, int b) {
+  std::vector<bool> above(sk.num_joints(), false);
+  for (int j = a; j >= 0; j = sk.parents[j]) above[j] = true;
+  for (int j = b; j >= 0; j = sk.parents[j]) {
+    if (above[j]) return j;
+  }
+  return -1;
+}
+
+// The shallowest joint whose name passes `match` on the given side (0: any side).
+int FindByName(const Skeleton& sk, int side, const std::function<bool(const std::string&)>& match) {
+  int best = -1;
+  int best_depth = 1 << 30;
+  for (int j = 0; j < sk.num_joints(); ++j) {
+    const std::string s = Normalize(sk.names[j]);
+    if (!match(s)) continue;
+    if (side != 0 && NameSide(sk.names[j]) != side) continue;
+    const int d = Depth(sk, j);
+    if (d < best_depth) {
+      best = j;
+      best_depth = d;
+    }
+  }
+  return best;
+}
+
+// First joint of a chain whose name passes `match`, searching from `from` on; -1 if none.
+int FirstInChain(const Skeleton& sk, const std::vector<int>& chain, std::size_t from,
+                 const std::function<bool(const std::string&)>& match) {
+  for (std::size_t i = from; i < chain.size(); ++i) {
+    if (match(Normalize(sk.names[chain[i]]))) return chain[i];
+  }
+  return -1;
+}
+
+// Radius [m] of a capsule of length L [m] holding `mass` [kg] at tissue density:
+// pi r^2 L + 4/3 pi r^3 = mass / density, solved by Newton from the cylinder guess.
+double CapsuleRadius(double mass, double length) {
+  const double volume = mass / kTissueDensity;
+  double r = length > 1e-6 ? std::sqrt(volume / (kPi * length)) : std::cbrt(volume * 3 / (4 * kPi));
+  for (int i = 0; i < 20; ++i) {
+    const double f = kPi * r * r * length + 4.0 / 3.0 * kPi * r * r * r - volume;
+    const double df = 2 * kPi * r * length + 4 * kPi * r * r;
+    r -= f / df;
+  }
+  return r;
+}
+
+struct KeyJoints {
+  std::array<int, kNumSegments> joint;
+};
+
+Error MappingError(std::string why) {
+  return Error{"cannot build the body model", "skeleton", std::move(why)};
+}
+
+Result<KeyJoints> FindKeyJoints(const Skeleton& sk, const BodyModelOptions& options) {
+  KeyJoints keys;
+  keys.joint.fill(-1);
+  for (const auto& [segment, name] : options.overrides) {
+    const int j = sk.FindJoint(name);
+    if (j < 0) {
+      return MappingError(
+          fmt::format("the mapping names joint '{}' for {}, but the skeleton has "
+                      "no such joint",
+                      name, SegmentName(segment)));
+    }
+    keys.joint[static_cast<int>(segment)] = j;
+  }
+  auto key = [&](Segment s) -> int& { return keys.joint[static_cast<int>(s)]; };
+
+  // the ends of the limbs and the head, by name
+  auto hand = [](const std::string& s) {
+    return (Contains(s, {"hand", "wrist"})) && !IsFinger(s) && !IsHelper(s);
+  };
+  auto foot = [](const std::string& s) {
+    return Contains(s, {"foot", "ankle"}) && !Contains(s, {"toe", "end", "tip"}) && !IsHelper(s);
+  };
+  auto head = [](const std::string& s) {
+    return Contains(s, {"head"}) && !Contains(s, {"top", "end", "eye", "jaw", "nub"});
+  };
+  for (auto [segment, side] : {std::pair{Segment::kHandLeft, 1}, {Segment::kHandRight, -1}}) {
+    if (key(segment) < 0) key(segment) = FindByName(sk, side, hand);
+  }
+  for (auto [segment, side] : {std::pair{Segment::kFootLeft, 1}, {Segment::kFootRight, -1}}) {
+    if (key(segment) < 0) key(segment) = FindByName(sk, side, foot);
+  }
+  if (key(Segment::kHead) < 0) key(Segment::kHead) = FindByName(sk, 0, head);
+  for (Segment s : {Segment::kHandLeft, Segment::kHandRight, Segment::kFootLeft,
+                    Segment::kFootRight, Segment::kHead}) {
+    if (key(s) < 0) {
+      return MappingError(
+          fmt::format("no joint found for the {} (map it in the body mapping)", SegmentName(s)));
+    }
+  }
+
+  // structure: the pelvis joins the legs and the spine, the thorax joins the arms
+  const int head_end = key(Segment::kHead);
+  if (key(Segment::kPelvis) < 0) {
+    const int legs = CommonAncestor(sk, key(Segment::kFootLeft), key(Segment::kFootRight));
+    key(Segment::kPelvis) = CommonAncestor(sk, legs, head_end);
+  }
+  if (key(Segment::kThorax) < 0) {
+    key(Segment::kThorax) = CommonAncestor(sk, key(Segment::kHandLeft), key(Segment::kHandRight));
+  }
+  const int pelvis = key(Segment::kPelvis);
+  const int thorax = key(Segment::kThorax);
+  if (pelvis < 0 || thorax < 0 || thorax == pelvis || Chain(sk, pelvis, thorax).empty()) {
+    return MappingError("the arms do not join above the legs on one spine");
+  }
+
+  // head: the body starts at the base of the neck, the first joint above the thorax
+  const std::vector<int> neck = Chain(sk, thorax, head_end);
+  if (neck.empty()) return MappingError("the head is not above the thorax");
+  if (!options.overrides.contains(Segment::kHead)) key(Segment::kHead) = neck.front();
+
+  // abdomen: the first spine joint above the pelvis, when the thorax is not directly on it
+  const std::vector<int> spine = Chain(sk, pelvis, thorax);
+  if (key(Segment::kAbdomen) < 0 && spine.size() >= 2) key(Segment::kAbdomen) = spine.front();
+
+  // limbs: chains from the thorax to the hands and from the pelvis to the feet
+  auto forearm = [](const std::string& s) {
+    return Contains(s, {"forearm", "lowerarm", "elbow", "lowarm", "radius", "ulna"}) &&
+           !IsHelper(s);
+  };
+  auto upper_arm = [](const std::string& s) {
+    return Contains(s, {"upperarm", "uparm", "shldr", "arm", "humerus"}) &&
+           !Contains(s, {"forearm", "lowerarm", "lowarm"}) && !IsHelper(s);
+  };
+  auto thigh = [](const std::string& s) {
+    return Contains(s, {"thigh", "upleg", "upperleg", "femur"}) && !IsHelper(s);
+  };
+  auto shank = [](const std::string& s) {
+    return Contains(s, {"shin", "calf", "lowerleg", "knee", "leg", "tibia"}) &&
+           !Contains(s, {"upleg", "upperleg"}) && !IsHelper(s);
+  };
+  struct Limb {
+    Segment upper, lower, end;
+    int top;
+    std::function<bool(const std::string&)> upper_name, lower_name;
+  };
+  const Limb limbs[] = {
+      {Segment::kUpperArmLeft, Segment::kForearmLeft, Segment::kHandLeft, thorax, upper_arm,
+       forearm},
+      {Segment::kUpperArmRight, Segment::kForearmRight, Segment::kHandRight, thorax, upper_arm,
+       forearm},
+      {Segment::kThighLeft, Segment::kShankLeft, Segment::kFootLeft, pelvis, thigh, shank},
+      {Segment::kThighRight, Segment::kShankRight, Segment::kFootRight, pelvis, thigh, shank},
+  };
+  for (const Limb& limb : limbs) {
+    const std::vector<int> chain = Chain(sk, limb.top, key(limb.end));
+    if (chain.size() < 3) {
+      return MappingError(fmt::format("the {} chain has {} joints; it needs at least 3",
+                                      SegmentName(limb.end), chain.size()));
+    }
+    const std::vector<int> inner(chain.begin(), chain.end() - 1);  // without the hand or foot
+    int& upper = key(limb.upper);
+    int& lower = key(limb.lower);
+    if (upper < 0) upper = FirstInChain(sk, inner, 0, limb.upper_name);
+    if (upper < 0) upper = inner[inner.size() - 2];
+    const std::size_t upper_at = std::find(chain.begin(), chain.end(), upper) - chain.begin();
+    if (lower < 0) lower = FirstInChain(sk, inner, upper_at + 1, limb.lower_name);
+    if (lower < 0 && upper_at + 1 < inner.size()) lower = inner[upper_at + 1];
+    if (lower < 0 || upper_at + 1 >= chain.size()) {
+      return MappingError(fmt::format("no joint between the {} and the {}", SegmentName(limb.upper),
+                                      SegmentName(limb.end)));
+    }
+  }
+  return keys;
+}
+
+}  // namespace
+
+std::string_view SegmentName(Segment segment) { return kSegmentNames[static_cast<int>(segment)]; }
+
+std::optional<Segment> SegmentFromName(std::string_view name) {
+  for (int i = 0; i < kNumSegments; ++i) {
+    if (kSegmentNames[i] == name) return static_cast<Segment>(i);
+  }
+  return std::nullopt;
+}
+
+const SegmentTraits& TraitsOf(Segment segment) { return kTraits[static_cast<int>(segment)]; }
+
+Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> reference_w,
+                                 const BodyModelOptions& options) {
+  if (!sk.Validate()) return MappingError("the skeleton is inconsistent");
+  if (static_cast<int>(reference_w.size()) != sk.num_joints()) {
+    return MappingError("the reference pose does not match the skeleton");
+  }
+  if (!(options.total_mass > 0) || !std::isfinite(options.total_mass)) {
+    return MappingError(fmt::format("total mass must be positive, got {}", options.total_mass));
+  }
+  auto keys = FindKeyJoints(sk, options);
+  if (!keys) return keys.error();
+
+  // bodies in skeleton order, so parents come first
+  std::vector<int> order;
+  for (int s = 0; s < kNumSegments; ++s) {
+    if (keys->joint[s] >= 0) order.push_back(s);
+  }
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return keys->joint[a] < keys->joint[b]; });
+  for (std::size_t i = 1; i < order.size(); ++i) {
+    if (keys->joint[order[i]] == keys->joint[order[i - 1]]) {
+      return MappingError(fmt::format("joint '{}' is chosen for both {} and {}",
+                                      sk.names[keys->joint[order[i]]],
+                                      SegmentName(static_cast<Segment>(order[i - 1])),
+                                      SegmentName(static_cast<Segment>(order[i]))));
+    }
+  }
+
+  BodyModel model;
+  model.total_mass = options.total_mass;
+  model.segment_to_body.fill(-1);
+  std::vector<int> joint_body(sk.num_joints(), -1);
+  for (int s : order) {
+    model.segment_to_body[s] = static_cast<int>(model.bodies.size());
+    joint_body[keys->joint[s]] = model.segment_to_body[s];
+    Body body;
+    body.segment = static_cast<Segment>(s);
+    body.name = std::string(SegmentName(body.segment));
+    body.joint = keys->joint[s];
+    model.bodies.push_back(std::move(body));
+  }
+  if (model.bodies.front().segment != Segment::kPelvis) {
+    return MappingError("the pelvis must be above every other segment");
+  }
+
+  // every other joint rides on the body above it; joints above the pelvis ride on none
+  const int pelvis_joint = model.bodies[0].joint;
+  for (int j = 0; j < sk.num_joints(); ++j) {
+    if (joint_body[j] >= 0 || j == pelvis_joint) continue;
+    const int p = sk.parents[j];
+    joint_body[j] = p < 0 ? -1 : joint_body[p];
+  }
+  // a joint above the pelvis took -1 from its parent; one beside it would too, which is right:
+  // nothing below the pelvis is missed because the pelvis is marked before its descendants
+  model.joint_to_body = joint_body;
+  for (int j = 0; j < sk.num_joints(); ++j) {
+    if (joint_body[j] >= 0) model.bodies[joint_body[j]].merged_joints.push_back(j);
+  }
+  for (Body& body : model.bodies) {
+    const int p = sk.parents[body.joint];
+    body.parent = (&body == &model.bodies[0] || p < 0) ? -1 : joint_body[p];
+    if (&body != &model.bodies[0] && body.parent < 0) {
+      return MappingError(fmt::format("segment {} is not below the pelvis", body.name));
+    }
+  }
+
+  // geometry from the rest pose (bodies' frames are the joints' frames; at rest every joint frame
+  // is the world frame, so rest positions give offsets in body frames directly)
+  const std::vector<Vec3> rest = RestPositions(sk);
+  auto rest_of = [&](Segment s) { return rest[keys->joint[static_cast<int>(s)]]; };
+  auto has = [&](Segment s) { return keys->joint[static_cast<int>(s)] >= 0; };
+  // the farthest point (joint or end site) a body carries, from its origin
+  auto farthest = [&](const Body& body) {
+    Vec3 best = Vec3::Zero();
+    for (int j : body.merged_joints) {
+      std::vector<Vec3> points = {rest[j]};
+      if (sk.end_sites[j]) points.push_back(rest[j] + *sk.end_sites[j]);
+      for (const Vec3& p : points) {
+        const Vec3 d = p - rest[body.joint];
+        if (d.norm() > best.norm()) best = d;
+      }
+    }
+    return best;
+  };
+  double mass_left = 0;
+  for (Body& body : model.bodies) {
+    const SegmentTraits& traits = TraitsOf(body.segment);
+    body.kind = traits.joint;
+    if (body.kind == BodyJointKind::kHinge && !options.hinge_knees_and_elbows) {
+      body.kind = BodyJointKind::kBall;
+    }
+    body.range = traits.range;
+    body.strength = traits.strength * options.total_mass / 70.0;
+    body.mass = traits.mass_fraction * options.total_mass;
+    if (body.parent >= 0) {
+      body.position_in_parent = rest[body.joint] - rest[model.bodies[body.parent].joint];
+    }
+    const Vec3 origin = rest[body.joint];
+    Vec3 from = Vec3::Zero();
+    Vec3 to;
+    switch (body.segment) {
+      case Segment::kPelvis:
+        // across the hips, where the pelvis is widest
+        from = rest_of(Segment::kThighLeft) - origin;
+        to = rest_of(Segment::kThighRight) - origin;
+        break;
+      case Segment::kAbdomen:
+        to = rest_of(Segment::kThorax) - origin;
+        break;
+      case Segment::kThorax:
+        to = rest_of(Segment::kHead) - origin;
+        break;
+      case Segment::kUpperArmLeft:
+        to = rest_of(Segment::kForearmLeft) - origin;
+        break;
+      case Segment::kUpperArmRight:
+        to = rest_of(Segment::kForearmRight) - origin;
+        break;
+      case Segment::kForearmLeft:
+        to = rest_of(Segment::kHandLeft) - origin;
+        break;
+      case Segment::kForearmRight:
+        to = rest_of(Segment::kHandRight) - origin;
+        break;
+      case Segment::kThighLeft:
+        to = rest_of(Segment::kShankLeft) - origin;
+        break;
+      case Segment::kThighRight:
+        to = rest_of(Segment::kShankRight) - origin;
+        break;
+      case Segment::kShankLeft:
+        to = rest_of(Segment::kFootLeft) - origin;
+        break;
+      case Segment::kShankRight:
+        to = rest_of(Segment::kFootRight) - origin;
+        break;
+      default:
+        to = farthest(body);
+        break;
+    }
+    const double length = (to - from).norm();
+    double radius = CapsuleRadius(body.mass, length);
+    // keep neighbours from overlapping at rest: a limb is at most a quarter as thick as long,
+    // the pelvis and trunk at most half
+    const bool trunk = body.segment <= Segment::kThorax;
+    radius = std::clamp(radius, 0.02, std::max(0.02, length * (trunk ? 0.5 : 0.25)));
+    // leave room for the capsule's end caps: shorten the axis by the radius at the distal end
+    // so that a limb's capsule ends where its child's begins
+    Vec3 axis = to - from;
+    if (!trunk && axis.norm() > 2 * radius) axis *= (axis.norm() - radius) / axis.norm();
+    body.capsule_from = from;
+    body.capsule_to = from + axis;
+    body.radius = radius;
+    body.com = 0.5 * (body.capsule_from + body.capsule_to);
+    mass_left += body.mass;
+  }
+  // a rig without a separate abdomen gives its mass to the thorax
+  if (!has(Segment::kAbdomen)) {
+    Body& thorax = model.bodies[model.segment_to_body[static_cast<int>(Segment::kThorax)]];
+    thorax.mass += TraitsOf(Segment::kAbdomen).mass_fraction * options.total_mass;
+  }
+
+  // hinge axes and flexion sign from the reference pose, which stands upright
+  const Vec3 left_w = (reference_w[keys->joint[static_cast<int>(Segment::kThighLeft)]].translation -
+                       reference_w[keys->joint[static_cast<int>(Segment::kThighRight)]].translation)
+                          .normalized();
+  for (Body& body : model.bodies) {
+    if (body.kind != BodyJointKind::kHinge) continue;
+    const bool knee = body.segment == Segment::kShankLeft || body.segment == Segment::kShankRight;
+    const Segment end =
+        knee ? (body.segment == Segment::kShankLeft ? Segment::kFootLeft : Segment::kFootRight)
+             : (body.segment == Segment::kForearmLeft ? Segment::kHandLeft : Segment::kHandRight);
+    const Transform& joint_w = reference_w[body.joint];
+    const Transform& parent_w = reference_w[model.bodies[body.parent].joint];
+    const Vec3 lower =
+        (reference_w[keys->joint[static_cast<int>(end)]].translation - joint_w.translation)
+            .normalized();
+    const Vec3 upper = (joint_w.translation - parent_w.translation).normalized();
+    // forward: where the body faces, perpendicular to the hips' line and to up
+    const Vec3 forward = left_w.cross(Vec3::UnitZ()).normalized();
+    const Vec3 bend = upper.cross(lower);
+    Vec3 axis_w = left_w;
+    if (!knee && bend.norm() > std::sin(15 * kDeg)) {
+      // a bent elbow shows its own axis, and turning about upper x lower folds it further
+      axis_w = bend.normalized();
+    } else {
+      // flexion moves a foot backwards and a hand forwards
+      const double moves_forward = axis_w.cross(lower).dot(forward);
+      if (knee ? moves_forward > 0 : moves_forward < 0) axis_w = -axis_w;
+    }
+    body.hinge_axis = (joint_w.rotation.conjugate() * axis_w).normalized();
+  }
+  return model;
+}
+
+std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Transform> joints_w) {
+  std::vector<Transform> out(model.bodies.size());
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) out[b] = joints_w[model.bodies[b].joint];
+  return out;
+}
+
+Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w) {
+  Vec3 sum = Vec3::Zero();
+  double mass = 0;
+  for (const Body& body : model.bodies) {
+    sum += body.mass * joints_w[body.joint].Apply(body.com);
+    mass += body.mass;
+  }
+  return mass > 0 ? Vec3(sum / mass) : Vec3::Zero();
+}
+
+}  // namespace tandem::anim

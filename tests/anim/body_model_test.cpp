@@ -1,0 +1,79 @@
+#include "tandem/anim/body_model.h"
+
+#include <gtest/gtest.h>
+
+#include "authored.h"
+#include "mocap_data.h"
+#include "tandem/anim/kinematics.h"
+#include "tandem/io/bvh.h"
+
+namespace tandem::anim {
+namespace {
+
+class BodyModelCaptureTest : public ::testing::TestWithParam<std::filesystem::path> {};
+
+std::string MappingSummary(const Skeleton& sk, const BodyModel& m) {
+  std::string out;
+  for (const Body& b : m.bodies) {
+    out += b.name + "=" + sk.names[b.joint] + "(" + std::to_string(b.merged_joints.size()) + ") ";
+  }
+  return out;
+}
+
+TEST_P(BodyModelCaptureTest, MapsEverySharedCapture) {
+  auto clip = io::ReadBvh(GetParam());
+  ASSERT_TRUE(clip.ok()) << clip.error().message();
+  const Motion& motion = clip->motion;
+  const auto reference = ForwardKinematics(motion.skeleton, motion.frame(0));
+  auto model = BuildBodyModel(motion.skeleton, reference);
+  const std::string name = GetParam().filename().string();
+  if (name.rfind("parser_pybvh", 0) == 0) {
+    // hand-written fixtures without arms: refused with a reason
+    ASSERT_FALSE(model.ok());
+    EXPECT_NE(model.error().why.find("no joint found"), std::string::npos);
+    return;
+  }
+  ASSERT_TRUE(model.ok()) << model.error().message();
+  const Skeleton& sk = motion.skeleton;
+  RecordProperty("mapping", MappingSummary(sk, *model));
+  EXPECT_GE(model->num_bodies(), 15);
+  double mass = 0;
+  for (const Body& b : model->bodies) {
+    EXPECT_GT(b.mass, 0.0) << b.name;
+    EXPECT_GT(b.radius, 0.0) << b.name;
+    EXPECT_NEAR(b.hinge_axis.norm(), 1.0, 1e-9) << b.name;
+    mass += b.mass;
+  }
+  EXPECT_NEAR(mass, 70.0, 1e-9);
+  // left is left: at rest, hands and feet are on the side of the left thigh
+  const std::vector<Vec3> rest = RestPositions(sk);
+  const auto rest_of = [&](Segment s) { return rest[model->body(s).joint]; };
+  const auto joint_w = [&](Segment s) { return reference[model->body(s).joint].translation; };
+  const Vec3 left = rest_of(Segment::kThighLeft) - rest_of(Segment::kThighRight);
+  EXPECT_GT((rest_of(Segment::kFootLeft) - rest_of(Segment::kFootRight)).dot(left), 0.0);
+  EXPECT_GT((rest_of(Segment::kHandLeft) - rest_of(Segment::kHandRight)).dot(left), 0.0);
+  // every joint below the pelvis rides on exactly one body
+  for (int j = 0; j < sk.num_joints(); ++j) {
+    bool below_pelvis = false;
+    for (int a = j; a >= 0; a = sk.parents[a]) below_pelvis |= a == model->bodies[0].joint;
+    EXPECT_EQ(model->joint_to_body[j] >= 0, below_pelvis) << sk.names[j];
+  }
+  // the centre of mass of a standing first frame is between the feet and below the head
+  const Vec3 com = CenterOfMass(*model, reference);
+  EXPECT_GT(com.z(), 0.5);
+  EXPECT_LT(com.z(), joint_w(Segment::kHead).z());
+}
+
+std::string TestName(const ::testing::TestParamInfo<std::filesystem::path>& info) {
+  std::string name = info.param.stem().string();
+  for (char& c : name) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedCaptures, BodyModelCaptureTest,
+                         ::testing::ValuesIn(tandem::testing::MocapFiles()), TestName);
+
+}  // namespace
+}  // namespace tandem::anim
