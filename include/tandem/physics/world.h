@@ -1,0 +1,178 @@
+// The physics world: characters, objects and a ground plane, simulated by MuJoCo.
+//
+// physics is the only module that sees MuJoCo; this header does not include it. A character is
+// an anim::BodyModel turned into MuJoCo bodies (capsules, a free root, ball joints and hinge knees
+// and elbows with ranges); its state goes in and out as body transforms and velocities, so a
+// kinematic pose hands over to simulation with its momentum. The world steps at a fixed timestep
+// (default 1 ms) independent of any motion's frame rate.
+//
+// Usage:
+//   auto world = physics::World::Create(spec);         // Result<World>
+//   world->SetCharacterState(0, kinematic_state);      // e.g. sampled from a capture
+//   for (...) { world->ApplyBodyForce(0, b, f); world->Step(); }
+//   const auto state = world->GetCharacterState(0);
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tandem/anim/body_model.h"
+#include "tandem/anim/motion.h"
+#include "tandem/core/error.h"
+#include "tandem/core/math.h"
+
+namespace tandem::physics {
+
+struct CharacterSpec {
+  std::string name;  // unique in the world; MuJoCo names are prefixed "name/"
+  anim::BodyModel body;
+  double joint_damping = 1.0;    // [N m s/rad] passive damping at every joint
+  double joint_armature = 0.01;  // [kg m^2] added rotor inertia, keeps light hands stable at 1 ms
+  double friction = 1.0;         // sliding friction coefficient of the character's geoms
+};
+
+enum class Shape { kSphere, kBox, kCapsule };
+
+// A scripted launch: at `time`, the object is placed at `position` moving at `velocity`.
+struct Launch {
+  double time = 0;               // [s] world time
+  Vec3 position = Vec3::Zero();  // [m] world
+  Vec3 velocity = Vec3::Zero();  // [m/s] world
+};
+
+struct ObjectSpec {
+  std::string name;  // unique among objects
+  Shape shape = Shape::kSphere;
+  // [m] sphere: (radius); box: (half x, half y, half z); capsule: (radius, half length), along z
+  Vec3 size = Vec3(0.1, 0, 0);
+  double mass = 1.0;             // [kg] for dynamic objects, > 0
+  bool dynamic = true;           // false: fixed in the world (a bar, a wall)
+  Transform pose;                // [m] initial pose in the world
+  Vec3 velocity = Vec3::Zero();  // [m/s] initial linear velocity
+  double friction = 0.8;
+  std::vector<Launch> launches;  // applied when the world time reaches each
+};
+
+struct WorldSpec {
+  double timestep = 0.001;           // [s] physics step, > 0
+  Vec3 gravity = Vec3(0, 0, -9.81);  // [m/s^2]
+  double ground_friction = 1.0;      // sliding friction of the ground plane
+  std::vector<CharacterSpec> characters;
+  std::vector<ObjectSpec> objects;
+};
+
+// Bodies' motion as the body model sees it: per body, the world transform of its frame and the
+// velocity of its frame origin. (nbodies) each.
+struct KinematicState {
+  std::vector<Transform> bodies_w;
+  std::vector<Vec3> linear_velocities_w;   // [m/s]
+  std::vector<Vec3> angular_velocities_w;  // [rad/s]
+};
+
+struct CharacterState {
+  KinematicState bodies;
+  std::vector<Vec3> com_positions_w;     // (nbodies) [m] each body's centre of mass
+  Vec3 com = Vec3::Zero();               // [m] whole-body centre of mass
+  Vec3 linear_momentum = Vec3::Zero();   // [kg m/s]
+  Vec3 angular_momentum = Vec3::Zero();  // [kg m^2/s] about the centre of mass
+  double kinetic_energy = 0;             // [J]
+};
+
+// Joint coordinates of one character, per body (index 0 is the free root and holds nothing).
+struct JointState {
+  std::vector<Quat> rotations;       // (nbodies) rotation relative to the parent body
+  std::vector<Vec3> velocities;      // (nbodies) [rad/s] relative angular velocity, child frame
+  std::vector<double> hinge_angles;  // (nbodies) [rad] for hinges, 0 elsewhere
+};
+
+// One side of a contact.
+struct ContactSide {
+  enum class Kind { kGround, kCharacter, kObject } kind = Kind::kGround;
+  int index = -1;  // character or object index
+  int body = -1;   // body index within the character (kCharacter only)
+};
+
+struct Contact {
+  ContactSide a, b;
+  Vec3 position_w = Vec3::Zero();  // [m]
+  Vec3 normal_w = Vec3::UnitZ();   // from a to b
+  Vec3 force_w = Vec3::Zero();     // [N] force on b (a feels the opposite)
+};
+
+struct WorldEvent {
+  enum class Kind { kDivergence, kLaunch } kind = Kind::kDivergence;
+  double time = 0;  // [s]
+  int index = -1;   // character (divergence) or object (launch)
+  std::string detail;
+};
+
+class World {
+ public:
+  // Builds the MuJoCo model; fails with the reason if a spec is invalid.
+  static Result<World> Create(const WorldSpec& spec);
+
+  World(World&&) noexcept;
+  World& operator=(World&&) noexcept;
+  ~World();
+
+  const WorldSpec& spec() const;
+  double time() const;
+  int num_characters() const;
+  int num_bodies(int character) const;
+
+  // Sets a character's state from body transforms and velocities; joint rotations outside the
+  // model's joints (a hinge's off-axis part) are projected. Recomputes positions and contacts.
+  void SetCharacterState(int character, const KinematicState& state);
+  CharacterState GetCharacterState(int character) const;
+  JointState GetJointState(int character) const;
+
+  // Kinematic playback: each step, the character is set to its kinematic target before the step
+  // and after it, so other bodies collide with it and are pushed while it is not.
+  void SetKinematic(int character, bool kinematic);
+  bool kinematic(int character) const;
+  void SetKinematicTarget(int character, const KinematicState& target);
+
+  // Loads for the next step only (cleared by Step). Forces act at the body's centre of mass.
+  void ApplyBodyForce(int character, int body, const Vec3& force_w);
+  void ApplyBodyTorque(int character, int body, const Vec3& torque_w);
+  // Torque at the body's joint to its parent, in the body (child) frame; a hinge takes the
+  // component along its axis. Not for the root body.
+  void ApplyJointTorque(int character, int body, const Vec3& torque_l);
+
+  // One physics step: launches due, the step, then the divergence guard (NaN or speeds over
+  // 100 m/s or 200 rad/s put the character back on its kinematic target and record an event).
+  void Step();
+
+  std::vector<Contact> Contacts() const;
+  // Events since the last call.
+  std::vector<WorldEvent> TakeEvents();
+
+  Transform ObjectPose(int object) const;
+  Vec3 ObjectVelocity(int object) const;
+
+  // The generated MJCF of the whole world.
+  const std::string& ModelXml() const;
+
+ private:
+  struct Impl;
+  explicit World(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// MJCF of one character standing on a ground plane, for `tandem model export` and MuJoCo's own
+// viewer (mujoco-simulate).
+Result<std::string> CharacterModelXml(const CharacterSpec& character);
+
+}  // namespace tandem::physics
+
+namespace tandem::physics {
+
+// The kinematic state of a character's bodies following a motion at time t [s]: body transforms
+// from forward kinematics, velocities by central differences over +-h [s] (one-sided at the
+// clip's ends), so playback hands over to simulation with its momentum.
+KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Motion& motion,
+                                    double t, double h = 1.0 / 240.0);
+
+}  // namespace tandem::physics

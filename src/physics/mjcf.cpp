@@ -1,0 +1,165 @@
+// MJCF text for characters, objects and the ground.
+#include "mjcf.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace tandem::physics {
+namespace {
+
+std::string Num(double v) { return fmt::format("{:.6g}", std::abs(v) < 1e-12 ? 0.0 : v); }
+std::string Vec(const Vec3& v) {
+  return fmt::format("{} {} {}", Num(v.x()), Num(v.y()), Num(v.z()));
+}
+std::string QuatText(const Quat& q) {
+  return fmt::format("{} {} {} {}", Num(q.w()), Num(q.x()), Num(q.y()), Num(q.z()));
+}
+
+// [m] height that puts the lowest point of the rest pose's geometry on the ground.
+double RestLift(const anim::BodyModel& m) {
+  std::vector<Vec3> origin(m.bodies.size(), Vec3::Zero());
+  double lowest = 0;
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) {
+    const anim::Body& body = m.bodies[b];
+    if (body.parent >= 0) origin[b] = origin[body.parent] + body.position_in_parent;
+    for (const Vec3& end : {body.capsule_from, body.capsule_to}) {
+      lowest = std::min(lowest, (origin[b] + end).z() - body.radius);
+    }
+  }
+  return -lowest;
+}
+
+void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth) {
+  const anim::Body& body = c.body.bodies[b];
+  const std::string indent(static_cast<std::size_t>(2 * depth), ' ');
+  const std::string name = c.name + "/" + body.name;
+  // the root starts lifted so the rest pose stands on the ground (states are set before
+  // stepping anyway; this is what MuJoCo's viewer shows)
+  const Vec3 pos = body.parent < 0 ? Vec3(0, 0, RestLift(c.body)) : body.position_in_parent;
+  out += fmt::format("{}<body name=\"{}\" pos=\"{}\">\n", indent, name, Vec(pos));
+  switch (body.kind) {
+    case anim::BodyJointKind::kFree:
+      out += fmt::format("{}  <freejoint name=\"{}\"/>\n", indent, name);
+      break;
+    case anim::BodyJointKind::kBall:
+      out += fmt::format("{}  <joint name=\"{}\" type=\"ball\" range=\"0 {}\"/>\n", indent, name,
+                         Num(body.range));
+      break;
+    case anim::BodyJointKind::kHinge:
+      // a little hyperextension, as real knees and elbows allow
+      out += fmt::format("{}  <joint name=\"{}\" type=\"hinge\" axis=\"{}\" range=\"{} {}\"/>\n",
+                         indent, name, Vec(body.hinge_axis), Num(-0.1), Num(body.range));
+      break;
+  }
+  if ((body.capsule_to - body.capsule_from).norm() < 1e-6) {
+    out +=
+        fmt::format("{}  <geom name=\"{}\" type=\"sphere\" pos=\"{}\" size=\"{}\" mass=\"{}\"/>\n",
+                    indent, name, Vec(body.capsule_from), Num(body.radius), Num(body.mass));
+  } else {
+    out += fmt::format(
+        "{}  <geom name=\"{}\" type=\"capsule\" fromto=\"{} {}\" size=\"{}\" mass=\"{}\"/>\n",
+        indent, name, Vec(body.capsule_from), Vec(body.capsule_to), Num(body.radius),
+        Num(body.mass));
+  }
+  for (int child = b + 1; child < c.body.num_bodies(); ++child) {
+    if (c.body.bodies[child].parent == b) AppendBody(out, c, child, depth + 1);
+  }
+  out += fmt::format("{}</body>\n", indent);
+}
+
+}  // namespace
+
+std::string CharacterBodiesXml(const CharacterSpec& c, int depth) {
+  std::string out;
+  AppendBody(out, c, 0, depth);
+  return out;
+}
+
+std::string CharacterDefaultsXml(const CharacterSpec& c) {
+  return fmt::format(
+      "    <default class=\"{0}\">\n"
+      "      <joint damping=\"{1}\" armature=\"{2}\"/>\n"
+      "      <geom friction=\"{3} 0.005 0.0001\" rgba=\"0.55 0.6 0.7 1\"/>\n"
+      "    </default>\n",
+      c.name, Num(c.joint_damping), Num(c.joint_armature), Num(c.friction));
+}
+
+std::string CharacterExcludesXml(const CharacterSpec& c) {
+  // the trunk's capsules are wide; keep pelvis and thorax (two apart) from touching
+  std::string out;
+  const auto& m = c.body;
+  const int pelvis = m.segment_to_body[static_cast<int>(anim::Segment::kPelvis)];
+  const int thorax = m.segment_to_body[static_cast<int>(anim::Segment::kThorax)];
+  if (pelvis >= 0 && thorax >= 0) {
+    out += fmt::format("    <exclude body1=\"{0}/{1}\" body2=\"{0}/{2}\"/>\n", c.name,
+                       m.bodies[pelvis].name, m.bodies[thorax].name);
+  }
+  return out;
+}
+
+std::string ObjectXml(const ObjectSpec& o) {
+  std::string geom;
+  switch (o.shape) {
+    case Shape::kSphere:
+      geom = fmt::format("type=\"sphere\" size=\"{}\"", Num(o.size.x()));
+      break;
+    case Shape::kBox:
+      geom = fmt::format("type=\"box\" size=\"{}\"", Vec(o.size));
+      break;
+    case Shape::kCapsule:
+      geom = fmt::format("type=\"capsule\" size=\"{} {}\"", Num(o.size.x()), Num(o.size.y()));
+      break;
+  }
+  const std::string friction = fmt::format("friction=\"{} 0.005 0.0001\"", Num(o.friction));
+  if (!o.dynamic) {
+    return fmt::format(
+        "    <geom name=\"object/{}\" {} pos=\"{}\" quat=\"{}\" {} rgba=\"0.5 0.5 0.45 1\"/>\n",
+        o.name, geom, Vec(o.pose.translation), QuatText(o.pose.rotation), friction);
+  }
+  return fmt::format(
+      "    <body name=\"object/{0}\" pos=\"{1}\" quat=\"{2}\">\n"
+      "      <freejoint name=\"object/{0}\"/>\n"
+      "      <geom name=\"object/{0}\" {3} mass=\"{4}\" {5} rgba=\"0.85 0.35 0.2 1\"/>\n"
+      "    </body>\n",
+      o.name, Vec(o.pose.translation), QuatText(o.pose.rotation), geom, Num(o.mass), friction);
+}
+
+std::string WorldXml(const WorldSpec& spec) {
+  std::string out = "<mujoco model=\"tandem\">\n";
+  out += "  <compiler angle=\"radian\" inertiafromgeom=\"true\" autolimits=\"true\"/>\n";
+  out += fmt::format("  <option timestep=\"{}\" gravity=\"{}\" integrator=\"Euler\"/>\n",
+                     Num(spec.timestep), Vec(spec.gravity));
+  // buffers grow with the scene: a character standing or falling makes tens of contacts
+  const std::size_t bodies = 16 * spec.characters.size() + spec.objects.size() + 1;
+  out += fmt::format("  <size nconmax=\"{}\" njmax=\"{}\" nstack=\"{}\"/>\n", 100 + 20 * bodies,
+                     400 + 80 * bodies, 50000 + 20000 * bodies);
+  out += "  <visual><headlight ambient=\"0.4 0.4 0.4\"/></visual>\n";
+  out += "  <default>\n";
+  for (const CharacterSpec& c : spec.characters) out += CharacterDefaultsXml(c);
+  out += "  </default>\n";
+  out += "  <worldbody>\n";
+  out += "    <light pos=\"0 0 6\" dir=\"0 0 -1\" directional=\"true\"/>\n";
+  out += fmt::format(
+      "    <geom name=\"ground\" type=\"plane\" size=\"0 0 0.05\" friction=\"{} 0.005 0.0001\" "
+      "rgba=\"0.8 0.8 0.8 1\"/>\n",
+      Num(spec.ground_friction));
+  for (const CharacterSpec& c : spec.characters) {
+    // childclass puts every joint and geom of the character in its default class
+    std::string bodies = CharacterBodiesXml(c, 2);
+    const auto first_close = bodies.find('>');
+    bodies.insert(first_close, fmt::format(" childclass=\"{}\"", c.name));
+    out += bodies;
+  }
+  for (const ObjectSpec& o : spec.objects) out += ObjectXml(o);
+  out += "  </worldbody>\n";
+  std::string excludes;
+  for (const CharacterSpec& c : spec.characters) excludes += CharacterExcludesXml(c);
+  if (!excludes.empty()) out += "  <contact>\n" + excludes + "  </contact>\n";
+  out += "</mujoco>\n";
+  return out;
+}
+
+}  // namespace tandem::physics

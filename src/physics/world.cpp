@@ -1,0 +1,549 @@
+#include "tandem/physics/world.h"
+
+#include <fmt/format.h>
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <unordered_set>
+
+#include "mjcf.h"
+#include "tandem/core/assert.h"
+
+namespace tandem::physics {
+namespace {
+
+constexpr double kMaxLinearSpeed = 100.0;   // [m/s] faster than this is a blow-up
+constexpr double kMaxAngularSpeed = 200.0;  // [rad/s]
+
+// MuJoCo reports internal errors through a global hook that exits the process by default; we
+// turn them into exceptions caught around each call, and keep its warnings off the terminal and
+// out of MUJOCO_LOG.TXT (the world checks the warning counters itself).
+struct MujocoError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+void ThrowMujocoError(const char* message) { throw MujocoError(message); }
+void IgnoreMujocoWarning(const char*) {}
+void InstallMujocoHandlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_error = ThrowMujocoError;
+    mju_user_warning = IgnoreMujocoWarning;
+  });
+}
+
+struct ModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct DataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+struct VfsDeleter {
+  void operator()(mjVFS* v) const {
+    mj_deleteVFS(v);
+    delete v;
+  }
+};
+
+Quat ToQuat(const mjtNum* q) { return Quat(q[0], q[1], q[2], q[3]); }
+void FromQuat(const Quat& q_in, mjtNum* q) {
+  const Quat n = q_in.normalized();
+  q[0] = n.w();
+  q[1] = n.x();
+  q[2] = n.y();
+  q[3] = n.z();
+}
+Vec3 ToVec(const mjtNum* v) { return Vec3(v[0], v[1], v[2]); }
+
+struct CharacterIds {
+  std::vector<int> body;  // (nbodies) MuJoCo body id
+  std::vector<int> qpos;  // (nbodies) qpos address of the body's joint
+  std::vector<int> dof;   // (nbodies) dof address of the body's joint
+  bool kinematic = false;
+  std::optional<KinematicState> target;
+  std::vector<mjtNum> initial_qpos;  // the state to fall back to without a target
+};
+
+struct ObjectIds {
+  int body = -1;  // dynamic objects
+  int geom = -1;
+  int qpos = -1;
+  int dof = -1;
+  std::size_t next_launch = 0;
+};
+
+Status ValidateSpec(const WorldSpec& spec) {
+  const auto bad = [](std::string where, std::string why) {
+    return Error{"invalid world", std::move(where), std::move(why)};
+  };
+  if (!(spec.timestep > 0 && spec.timestep <= 0.05)) {
+    return bad("timestep", fmt::format("must be in (0, 0.05] s, got {}", spec.timestep));
+  }
+  if (!spec.gravity.allFinite()) return bad("gravity", "must be finite");
+  std::unordered_set<std::string> names;
+  for (std::size_t i = 0; i < spec.characters.size(); ++i) {
+    const CharacterSpec& c = spec.characters[i];
+    const std::string where = fmt::format("characters[{}]", i);
+    if (c.name.empty() || c.name.find_first_of("/\"<>& ") != std::string::npos) {
+      return bad(where,
+                 fmt::format("name '{}' must be non-empty without '/', quotes or spaces", c.name));
+    }
+    if (!names.insert(c.name).second) return bad(where, fmt::format("duplicate name '{}'", c.name));
+    if (c.body.bodies.empty()) return bad(where, "the body model has no bodies");
+    if (!(c.joint_damping >= 0) || !(c.joint_armature >= 0) || !(c.friction > 0)) {
+      return bad(where, "damping and armature must be >= 0 and friction > 0");
+    }
+  }
+  names.clear();
+  for (std::size_t i = 0; i < spec.objects.size(); ++i) {
+    const ObjectSpec& o = spec.objects[i];
+    const std::string where = fmt::format("objects[{}]", i);
+    if (o.name.empty() || o.name.find_first_of("/\"<>& ") != std::string::npos) {
+      return bad(where,
+                 fmt::format("name '{}' must be non-empty without '/', quotes or spaces", o.name));
+    }
+    if (!names.insert(o.name).second) return bad(where, fmt::format("duplicate name '{}'", o.name));
+    const int dims = o.shape == Shape::kSphere ? 1 : o.shape == Shape::kCapsule ? 2 : 3;
+    for (int k = 0; k < dims; ++k) {
+      if (!(o.size[k] > 0) || !std::isfinite(o.size[k])) {
+        return bad(where, "sizes must be positive and finite");
+      }
+    }
+    if (o.dynamic && !(o.mass > 0 && std::isfinite(o.mass))) {
+      return bad(where, fmt::format("mass must be positive, got {}", o.mass));
+    }
+    if (!o.pose.translation.allFinite() || !o.velocity.allFinite() || !(o.friction > 0)) {
+      return bad(where, "pose and velocity must be finite and friction positive");
+    }
+    for (const Launch& l : o.launches) {
+      if (!l.position.allFinite() || !l.velocity.allFinite() || !(l.time >= 0)) {
+        return bad(where, "launches need a time >= 0 and finite position and velocity");
+      }
+      if (!o.dynamic) return bad(where, "a static object cannot be launched");
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+struct World::Impl {
+  WorldSpec spec;
+  std::string xml;
+  std::unique_ptr<mjModel, ModelDeleter> model;
+  std::unique_ptr<mjData, DataDeleter> data;
+  std::vector<CharacterIds> characters;
+  std::vector<ObjectIds> objects;
+  // MuJoCo body id -> (character, body index); -1 for objects and the world
+  std::vector<std::pair<int, int>> body_owner;
+  std::vector<int> geom_object;  // MuJoCo geom id -> object index or -1
+  std::vector<WorldEvent> events;
+  int bad_qacc_warnings = 0;
+
+  mjModel* m() const { return model.get(); }
+  mjData* d() const { return data.get(); }
+
+  void WriteState(int c, const KinematicState& s) {
+    const CharacterIds& ids = characters[c];
+    const anim::BodyModel& bm = spec.characters[c].body;
+    mjtNum* qpos = d()->qpos;
+    mjtNum* qvel = d()->qvel;
+    for (int b = 0; b < bm.num_bodies(); ++b) {
+      const anim::Body& body = bm.bodies[b];
+      const Transform& pose = s.bodies_w[b];
+      const int qa = ids.qpos[b];
+      const int da = ids.dof[b];
+      if (body.parent < 0) {
+        for (int k = 0; k < 3; ++k) qpos[qa + k] = pose.translation[k];
+        FromQuat(pose.rotation, qpos + qa + 3);
+        const Vec3 w_local = pose.rotation.conjugate() * s.angular_velocities_w[b];
+        for (int k = 0; k < 3; ++k) {
+          qvel[da + k] = s.linear_velocities_w[b][k];
+          qvel[da + 3 + k] = w_local[k];
+        }
+        continue;
+      }
+      const Transform& parent = s.bodies_w[body.parent];
+      const Quat relative = parent.rotation.conjugate() * pose.rotation;
+      const Vec3 w_rel = pose.rotation.conjugate() *
+                         (s.angular_velocities_w[b] - s.angular_velocities_w[body.parent]);
+      if (body.kind == anim::BodyJointKind::kHinge) {
+        // the twist about the hinge axis; the rest of the rotation cannot be expressed
+        const Vec3& a = body.hinge_axis;
+        double angle = 2.0 * std::atan2(relative.vec().dot(a), relative.w());
+        if (angle > kPi) angle -= 2 * kPi;
+        if (angle < -kPi) angle += 2 * kPi;
+        qpos[qa] = angle;
+        qvel[da] = w_rel.dot(a);
+      } else {
+        FromQuat(relative, qpos + qa);
+        for (int k = 0; k < 3; ++k) qvel[da + k] = w_rel[k];
+      }
+    }
+  }
+
+  bool CharacterDiverged(int c, std::string& why) const {
+    const CharacterIds& ids = characters[c];
+    const anim::BodyModel& bm = spec.characters[c].body;
+    for (int b = 0; b < bm.num_bodies(); ++b) {
+      const int nq = bm.bodies[b].kind == anim::BodyJointKind::kFree   ? 7
+                     : bm.bodies[b].kind == anim::BodyJointKind::kBall ? 4
+                                                                       : 1;
+      const int nv = nq == 7 ? 6 : nq == 4 ? 3 : 1;
+      for (int k = 0; k < nq; ++k) {
+        if (!std::isfinite(d()->qpos[ids.qpos[b] + k])) {
+          why = fmt::format("non-finite position of {}", bm.bodies[b].name);
+          return true;
+        }
+      }
+      for (int k = 0; k < nv; ++k) {
+        const double v = d()->qvel[ids.dof[b] + k];
+        const double limit = (nq == 7 && k < 3) ? kMaxLinearSpeed : kMaxAngularSpeed;
+        if (!std::isfinite(v) || std::abs(v) > limit) {
+          why = fmt::format("{} speed {} of {} over the limit {}",
+                            nq == 7 && k < 3 ? "linear" : "angular", v, bm.bodies[b].name, limit);
+          return true;
+        }
+      }
+    }
+    return false;
+  }
+
+  void ResetCharacter(int c) {
+    CharacterIds& ids = characters[c];
+    ids.kinematic = true;
+    if (ids.target) {
+      WriteState(c, *ids.target);
+      return;
+    }
+    const anim::BodyModel& bm = spec.characters[c].body;
+    for (int b = 0; b < bm.num_bodies(); ++b) {
+      const int nq = bm.bodies[b].kind == anim::BodyJointKind::kFree   ? 7
+                     : bm.bodies[b].kind == anim::BodyJointKind::kBall ? 4
+                                                                       : 1;
+      const int nv = nq == 7 ? 6 : nq == 4 ? 3 : 1;
+      for (int k = 0; k < nq; ++k) d()->qpos[ids.qpos[b] + k] = m()->qpos0[ids.qpos[b] + k];
+      for (int k = 0; k < nv; ++k) d()->qvel[ids.dof[b] + k] = 0;
+    }
+  }
+
+  ContactSide SideOfGeom(int geom) const {
+    ContactSide side;
+    if (geom_object[geom] >= 0) {
+      side.kind = ContactSide::Kind::kObject;
+      side.index = geom_object[geom];
+      return side;
+    }
+    const auto [c, b] = body_owner[m()->geom_bodyid[geom]];
+    if (c >= 0) {
+      side.kind = ContactSide::Kind::kCharacter;
+      side.index = c;
+      side.body = b;
+    }
+    return side;
+  }
+};
+
+World::World(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+World::World(World&&) noexcept = default;
+World& World::operator=(World&&) noexcept = default;
+World::~World() = default;
+
+Result<World> World::Create(const WorldSpec& spec) {
+  if (auto st = ValidateSpec(spec); !st) return st.error();
+  InstallMujocoHandlers();
+  auto impl = std::make_unique<Impl>();
+  impl->spec = spec;
+  impl->xml = WorldXml(spec);
+
+  // load from memory through MuJoCo's virtual file system
+  std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
+  mj_defaultVFS(vfs.get());
+  const char* kFile = "tandem_world.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), kFile, static_cast<int>(impl->xml.size())) != 0) {
+    return Error{"cannot build the world", "model", "MuJoCo's virtual file system is full"};
+  }
+  const int index = mj_findFileVFS(vfs.get(), kFile);
+  std::copy(impl->xml.begin(), impl->xml.end(), static_cast<char*>(vfs->filedata[index]));
+  char error[1024] = "";
+  try {
+    impl->model.reset(mj_loadXML(kFile, vfs.get(), error, sizeof(error)));
+  } catch (const MujocoError& e) {
+    return Error{"cannot build the world", "model", e.what()};
+  }
+  if (!impl->model) return Error{"cannot build the world", "model", error};
+  impl->data.reset(mj_makeData(impl->m()));
+  if (!impl->data) return Error{"cannot build the world", "model", "out of memory"};
+
+  mjModel* m = impl->m();
+  impl->body_owner.assign(m->nbody, {-1, -1});
+  impl->geom_object.assign(m->ngeom, -1);
+  for (std::size_t c = 0; c < spec.characters.size(); ++c) {
+    const CharacterSpec& cs = spec.characters[c];
+    CharacterIds ids;
+    for (const anim::Body& body : cs.body.bodies) {
+      const std::string name = cs.name + "/" + body.name;
+      const int id = mj_name2id(m, mjOBJ_BODY, name.c_str());
+      const int joint = mj_name2id(m, mjOBJ_JOINT, name.c_str());
+      if (id < 0 || joint < 0) return Error{"cannot build the world", name, "missing in the model"};
+      ids.body.push_back(id);
+      ids.qpos.push_back(m->jnt_qposadr[joint]);
+      ids.dof.push_back(m->jnt_dofadr[joint]);
+      impl->body_owner[id] = {static_cast<int>(c), static_cast<int>(ids.body.size()) - 1};
+    }
+    ids.initial_qpos.assign(m->qpos0, m->qpos0 + m->nq);
+    impl->characters.push_back(std::move(ids));
+  }
+  for (std::size_t o = 0; o < spec.objects.size(); ++o) {
+    const std::string name = "object/" + spec.objects[o].name;
+    ObjectIds ids;
+    ids.geom = mj_name2id(m, mjOBJ_GEOM, name.c_str());
+    if (spec.objects[o].dynamic) {
+      ids.body = mj_name2id(m, mjOBJ_BODY, name.c_str());
+      const int joint = mj_name2id(m, mjOBJ_JOINT, name.c_str());
+      ids.qpos = m->jnt_qposadr[joint];
+      ids.dof = m->jnt_dofadr[joint];
+    }
+    impl->geom_object[ids.geom] = static_cast<int>(o);
+    impl->objects.push_back(ids);
+  }
+  // initial object velocities
+  for (std::size_t o = 0; o < spec.objects.size(); ++o) {
+    if (!spec.objects[o].dynamic) continue;
+    for (int k = 0; k < 3; ++k)
+      impl->d()->qvel[impl->objects[o].dof + k] = spec.objects[o].velocity[k];
+  }
+  try {
+    mj_forward(m, impl->d());
+  } catch (const MujocoError& e) {
+    return Error{"cannot build the world", "model", e.what()};
+  }
+  return World(std::move(impl));
+}
+
+const WorldSpec& World::spec() const { return impl_->spec; }
+double World::time() const { return impl_->d()->time; }
+int World::num_characters() const { return static_cast<int>(impl_->characters.size()); }
+int World::num_bodies(int c) const { return impl_->spec.characters[c].body.num_bodies(); }
+const std::string& World::ModelXml() const { return impl_->xml; }
+
+void World::SetCharacterState(int c, const KinematicState& state) {
+  TANDEM_ASSERT(static_cast<int>(state.bodies_w.size()) == num_bodies(c) &&
+                    state.linear_velocities_w.size() == state.bodies_w.size() &&
+                    state.angular_velocities_w.size() == state.bodies_w.size(),
+                "kinematic state does not match the character");
+  impl_->WriteState(c, state);
+  try {
+    mj_forward(impl_->m(), impl_->d());
+  } catch (const MujocoError&) {
+    impl_->ResetCharacter(c);
+  }
+}
+
+CharacterState World::GetCharacterState(int c) const {
+  const mjModel* m = impl_->m();
+  const mjData* d = impl_->d();
+  const CharacterIds& ids = impl_->characters[c];
+  const int n = num_bodies(c);
+  CharacterState s;
+  s.bodies.bodies_w.resize(n);
+  s.bodies.linear_velocities_w.resize(n);
+  s.bodies.angular_velocities_w.resize(n);
+  s.com_positions_w.resize(n);
+  std::vector<Vec3> com_velocity(n);
+  double mass = 0;
+  for (int b = 0; b < n; ++b) {
+    const int id = ids.body[b];
+    s.bodies.bodies_w[b] = Transform{ToQuat(d->xquat + 4 * id), ToVec(d->xpos + 3 * id)};
+    mjtNum frame_vel[6], com_vel[6];
+    mj_objectVelocity(m, d, mjOBJ_XBODY, id, frame_vel, 0);
+    mj_objectVelocity(m, d, mjOBJ_BODY, id, com_vel, 0);
+    s.bodies.angular_velocities_w[b] = ToVec(frame_vel);
+    s.bodies.linear_velocities_w[b] = ToVec(frame_vel + 3);
+    com_velocity[b] = ToVec(com_vel + 3);
+    s.com_positions_w[b] = ToVec(d->xipos + 3 * id);
+    const double mb = m->body_mass[id];
+    mass += mb;
+    s.com += mb * s.com_positions_w[b];
+    s.linear_momentum += mb * com_velocity[b];
+  }
+  if (mass > 0) s.com /= mass;
+  for (int b = 0; b < n; ++b) {
+    const int id = ids.body[b];
+    const double mb = m->body_mass[id];
+    Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> r(d->ximat + 9 * id);
+    const Vec3 inertia_diag = ToVec(m->body_inertia + 3 * id);
+    const Vec3& w = s.bodies.angular_velocities_w[b];
+    const Vec3 spin = r * inertia_diag.asDiagonal() * (r.transpose() * w);
+    s.angular_momentum += (s.com_positions_w[b] - s.com).cross(mb * com_velocity[b]) + spin;
+    s.kinetic_energy += 0.5 * mb * com_velocity[b].squaredNorm() + 0.5 * w.dot(spin);
+  }
+  return s;
+}
+
+JointState World::GetJointState(int c) const {
+  const mjData* d = impl_->d();
+  const CharacterIds& ids = impl_->characters[c];
+  const anim::BodyModel& bm = impl_->spec.characters[c].body;
+  const int n = bm.num_bodies();
+  JointState js;
+  js.rotations.assign(n, Quat::Identity());
+  js.velocities.assign(n, Vec3::Zero());
+  js.hinge_angles.assign(n, 0.0);
+  for (int b = 1; b < n; ++b) {
+    const anim::Body& body = bm.bodies[b];
+    if (body.kind == anim::BodyJointKind::kHinge) {
+      const double angle = d->qpos[ids.qpos[b]];
+      js.hinge_angles[b] = angle;
+      js.rotations[b] = Quat(Eigen::AngleAxisd(angle, body.hinge_axis));
+      js.velocities[b] = body.hinge_axis * d->qvel[ids.dof[b]];
+    } else if (body.kind == anim::BodyJointKind::kBall) {
+      js.rotations[b] = ToQuat(d->qpos + ids.qpos[b]).normalized();
+      js.velocities[b] = ToVec(d->qvel + ids.dof[b]);
+    }
+  }
+  return js;
+}
+
+void World::SetKinematic(int c, bool kinematic) { impl_->characters[c].kinematic = kinematic; }
+bool World::kinematic(int c) const { return impl_->characters[c].kinematic; }
+void World::SetKinematicTarget(int c, const KinematicState& target) {
+  TANDEM_ASSERT(static_cast<int>(target.bodies_w.size()) == num_bodies(c),
+                "kinematic target does not match the character");
+  impl_->characters[c].target = target;
+}
+
+void World::ApplyBodyForce(int c, int body, const Vec3& force_w) {
+  mjtNum* f = impl_->d()->xfrc_applied + 6 * impl_->characters[c].body[body];
+  for (int k = 0; k < 3; ++k) f[k] += force_w[k];
+}
+
+void World::ApplyBodyTorque(int c, int body, const Vec3& torque_w) {
+  mjtNum* f = impl_->d()->xfrc_applied + 6 * impl_->characters[c].body[body];
+  for (int k = 0; k < 3; ++k) f[3 + k] += torque_w[k];
+}
+
+void World::ApplyJointTorque(int c, int body, const Vec3& torque_l) {
+  const anim::Body& b = impl_->spec.characters[c].body.bodies[body];
+  TANDEM_ASSERT(b.parent >= 0, "the root body has no joint to its parent");
+  mjtNum* q = impl_->d()->qfrc_applied + impl_->characters[c].dof[body];
+  if (b.kind == anim::BodyJointKind::kHinge) {
+    q[0] += torque_l.dot(b.hinge_axis);
+  } else {
+    for (int k = 0; k < 3; ++k) q[k] += torque_l[k];
+  }
+}
+
+void World::Step() {
+  Impl& w = *impl_;
+  mjModel* m = w.m();
+  mjData* d = w.d();
+
+  // scripted launches that are due
+  for (std::size_t o = 0; o < w.objects.size(); ++o) {
+    ObjectIds& ids = w.objects[o];
+    const auto& launches = w.spec.objects[o].launches;
+    while (ids.next_launch < launches.size() &&
+           launches[ids.next_launch].time <= d->time + 0.5 * m->opt.timestep) {
+      const Launch& l = launches[ids.next_launch++];
+      for (int k = 0; k < 3; ++k) {
+        d->qpos[ids.qpos + k] = l.position[k];
+        d->qvel[ids.dof + k] = l.velocity[k];
+        d->qvel[ids.dof + 3 + k] = 0;
+      }
+      w.events.push_back(
+          {WorldEvent::Kind::kLaunch, d->time, static_cast<int>(o),
+           fmt::format("{} launched at {:.2f} m/s", w.spec.objects[o].name, l.velocity.norm())});
+    }
+  }
+  // kinematic characters start the step on their target
+  for (int c = 0; c < num_characters(); ++c) {
+    if (w.characters[c].kinematic && w.characters[c].target)
+      w.WriteState(c, *w.characters[c].target);
+  }
+
+  bool failed = false;
+  std::string failure;
+  try {
+    mj_step(m, d);
+  } catch (const MujocoError& e) {
+    failed = true;
+    failure = e.what();
+  }
+  mju_zero(d->xfrc_applied, 6 * m->nbody);
+  mju_zero(d->qfrc_applied, m->nv);
+
+  // MuJoCo resets the whole state when accelerations go bad; every character was affected
+  const int bad = d->warning[mjWARN_BADQACC].number;
+  if (bad != w.bad_qacc_warnings) {
+    w.bad_qacc_warnings = bad;
+    failed = true;
+    failure = "bad accelerations: MuJoCo reset the state";
+  }
+  bool reset = failed;
+  for (int c = 0; c < num_characters(); ++c) {
+    std::string why = failure;
+    if (failed || w.CharacterDiverged(c, why)) {
+      reset = true;
+      w.ResetCharacter(c);
+      w.events.push_back(
+          {WorldEvent::Kind::kDivergence, d->time, c,
+           fmt::format("{}: {}; back to kinematic playback", w.spec.characters[c].name, why)});
+    }
+  }
+  if (reset) {
+    try {
+      mj_forward(m, d);
+    } catch (const MujocoError&) {
+      mj_resetData(m, d);
+    }
+  }
+}
+
+std::vector<Contact> World::Contacts() const {
+  const mjModel* m = impl_->m();
+  const mjData* d = impl_->d();
+  std::vector<Contact> out;
+  out.reserve(d->ncon);
+  for (int i = 0; i < d->ncon; ++i) {
+    const mjContact& con = d->contact[i];
+    Contact c;
+    c.a = impl_->SideOfGeom(con.geom1);
+    c.b = impl_->SideOfGeom(con.geom2);
+    c.position_w = ToVec(con.pos);
+    c.normal_w = ToVec(con.frame);
+    mjtNum f[6];
+    mj_contactForce(m, d, i, f);
+    // the contact frame's rows are the normal and two tangents; f is in that frame
+    Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> frame(con.frame);
+    c.force_w = frame.transpose() * Vec3(f[0], f[1], f[2]);
+    out.push_back(c);
+  }
+  return out;
+}
+
+std::vector<WorldEvent> World::TakeEvents() { return std::exchange(impl_->events, {}); }
+
+Transform World::ObjectPose(int o) const {
+  const ObjectIds& ids = impl_->objects[o];
+  const mjData* d = impl_->d();
+  if (ids.body < 0) return impl_->spec.objects[o].pose;
+  return Transform{ToQuat(d->xquat + 4 * ids.body), ToVec(d->xpos + 3 * ids.body)};
+}
+
+Vec3 World::ObjectVelocity(int o) const {
+  const ObjectIds& ids = impl_->objects[o];
+  if (ids.body < 0) return Vec3::Zero();
+  return ToVec(impl_->d()->qvel + ids.dof);
+}
+
+Result<std::string> CharacterModelXml(const CharacterSpec& character) {
+  WorldSpec spec;
+  spec.characters.push_back(character);
+  if (auto st = ValidateSpec(spec); !st) return st.error();
+  return WorldXml(spec);
+}
+
+}  // namespace tandem::physics

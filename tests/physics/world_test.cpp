@@ -1,0 +1,189 @@
+#include "tandem/physics/world.h"
+
+#include <gtest/gtest.h>
+
+#include "mocap_data.h"
+#include "tandem/anim/kinematics.h"
+#include "tandem/io/bvh.h"
+
+namespace tandem::physics {
+namespace {
+
+struct Capture {
+  anim::Motion motion;
+  anim::BodyModel body;
+};
+
+Capture LoadCapture(const std::string& name_part) {
+  for (const auto& path : tandem::testing::MocapFiles()) {
+    if (path.filename().string().find(name_part) == std::string::npos) continue;
+    auto clip = io::ReadBvh(path);
+    EXPECT_TRUE(clip.ok()) << clip.error().message();
+    const auto reference = anim::ForwardKinematics(clip->motion.skeleton, clip->motion.frame(0));
+    auto body = anim::BuildBodyModel(clip->motion.skeleton, reference);
+    EXPECT_TRUE(body.ok()) << body.error().message();
+    return {std::move(clip->motion), std::move(*body)};
+  }
+  ADD_FAILURE() << "no capture named like " << name_part;
+  return {};
+}
+
+WorldSpec OneCharacter(const anim::BodyModel& body) {
+  WorldSpec spec;
+  spec.characters.push_back(CharacterSpec{.name = "actor", .body = body});
+  return spec;
+}
+
+TEST(WorldTest, BuildsACharacterFromACapture) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  auto world = World::Create(OneCharacter(cap.body));
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  EXPECT_EQ(world->num_characters(), 1);
+  EXPECT_EQ(world->num_bodies(0), 16);
+  EXPECT_NE(world->ModelXml().find("<freejoint name=\"actor/pelvis\"/>"), std::string::npos);
+  EXPECT_NE(world->ModelXml().find("type=\"hinge\""), std::string::npos);
+}
+
+TEST(WorldTest, StateRoundTripsThroughTheSimulator) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  auto world = World::Create(OneCharacter(cap.body));
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  const KinematicState in = SampleKinematicState(cap.body, cap.motion, 1.0);
+  world->SetCharacterState(0, in);
+  const CharacterState out = world->GetCharacterState(0);
+  for (int b = 0; b < world->num_bodies(0); ++b) {
+    const auto is_hinge = [&](int i) {
+      return i >= 0 && cap.body.bodies[i].kind == anim::BodyJointKind::kHinge;
+    };
+    const bool hinge = is_hinge(b) || is_hinge(cap.body.bodies[b].parent);
+    // hinges drop the off-axis part of a captured knee or elbow rotation (a few degrees), and
+    // the hand or foot below inherits it
+    const double tolerance = hinge ? 0.3 : 1e-6;
+    EXPECT_LT(QuatAngularDistance(in.bodies_w[b].rotation, out.bodies.bodies_w[b].rotation),
+              tolerance)
+        << cap.body.bodies[b].name;
+    if (b == 0) {
+      EXPECT_LT((in.bodies_w[b].translation - out.bodies.bodies_w[b].translation).norm(), 1e-9);
+      EXPECT_LT((in.linear_velocities_w[b] - out.bodies.linear_velocities_w[b]).norm(), 1e-9);
+      EXPECT_LT((in.angular_velocities_w[b] - out.bodies.angular_velocities_w[b]).norm(), 1e-9);
+    }
+  }
+  EXPECT_NEAR(world->GetCharacterState(0).com.z(), 0.95, 0.25);
+}
+
+// Handing playback to simulation keeps linear and angular momentum (the acceptance bound is 1 %).
+TEST(WorldTest, HandoverKeepsMomentum) {
+  const Capture cap = LoadCapture("cmu_09_01_run");
+  WorldSpec spec = OneCharacter(cap.body);
+  spec.gravity = Vec3::Zero();  // so momentum should not change at all in the air
+  auto world = World::Create(spec);
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  KinematicState s = SampleKinematicState(cap.body, cap.motion, 0.5);
+  for (Transform& t : s.bodies_w) t.translation.z() += 2.0;  // in the air: no contacts
+  world->SetKinematic(0, true);
+  world->SetKinematicTarget(0, s);
+  world->SetCharacterState(0, s);
+  const CharacterState playback = world->GetCharacterState(0);
+  world->SetKinematic(0, false);
+  for (int i = 0; i < 10; ++i) world->Step();
+  const CharacterState sim = world->GetCharacterState(0);
+  const double p = playback.linear_momentum.norm();
+  const double l = playback.angular_momentum.norm();
+  ASSERT_GT(p, 50.0);  // a running person: ~70 kg at several m/s
+  EXPECT_LT((sim.linear_momentum - playback.linear_momentum).norm() / p, 0.01);
+  EXPECT_LT((sim.angular_momentum - playback.angular_momentum).norm() / l, 0.01);
+}
+
+TEST(WorldTest, BallRestsOnGroundWithItsWeight) {
+  WorldSpec spec;
+  spec.objects.push_back(ObjectSpec{.name = "ball",
+                                    .shape = Shape::kSphere,
+                                    .size = Vec3(0.1, 0, 0),
+                                    .mass = 2.0,
+                                    .pose = Transform{Quat::Identity(), Vec3(0, 0, 0.1)}});
+  auto world = World::Create(spec);
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  for (int i = 0; i < 500; ++i) world->Step();
+  const auto contacts = world->Contacts();
+  Vec3 total = Vec3::Zero();
+  for (const Contact& c : contacts) {
+    if (c.b.kind == ContactSide::Kind::kObject) total += c.force_w;
+    if (c.a.kind == ContactSide::Kind::kObject) total -= c.force_w;
+  }
+  ASSERT_FALSE(contacts.empty());
+  EXPECT_NEAR(total.z(), 2.0 * 9.81, 0.5);
+  EXPECT_NEAR(world->ObjectPose(0).translation.z(), 0.1, 0.01);
+}
+
+TEST(WorldTest, KinematicCharacterPushesButIsNotPushed) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  WorldSpec spec = OneCharacter(cap.body);
+  const KinematicState s = SampleKinematicState(cap.body, cap.motion, 0.0);
+  const Vec3 chest = s.bodies_w[cap.body.segment_to_body[2]].translation;
+  spec.objects.push_back(ObjectSpec{
+      .name = "ball",
+      .shape = Shape::kSphere,
+      .size = Vec3(0.1, 0, 0),
+      .mass = 1.0,
+      .launches = {
+          Launch{.time = 0.0, .position = chest + Vec3(1.0, 0, 0.1), .velocity = Vec3(-6, 0, 0)}}});
+  auto world = World::Create(spec);
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  world->SetKinematic(0, true);
+  world->SetKinematicTarget(0, s);
+  world->SetCharacterState(0, s);
+  for (int i = 0; i < 400; ++i) world->Step();
+  // the ball bounced back; the character did not move
+  EXPECT_GT(world->ObjectVelocity(0).x(), 0.5);
+  const CharacterState after = world->GetCharacterState(0);
+  EXPECT_LT((after.bodies.bodies_w[0].translation - s.bodies_w[0].translation).norm(), 1e-3);
+  const auto events = world->TakeEvents();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, WorldEvent::Kind::kLaunch);
+}
+
+TEST(WorldTest, DivergenceFallsBackToKinematicPlayback) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  auto world = World::Create(OneCharacter(cap.body));
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  const KinematicState s = SampleKinematicState(cap.body, cap.motion, 0.0);
+  world->SetKinematicTarget(0, s);
+  world->SetCharacterState(0, s);
+  world->ApplyBodyForce(0, 5, Vec3(std::nan(""), 0, 0));
+  world->Step();
+  const auto events = world->TakeEvents();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, WorldEvent::Kind::kDivergence);
+  EXPECT_TRUE(world->kinematic(0));
+  world->Step();  // keeps going
+  const CharacterState after = world->GetCharacterState(0);
+  EXPECT_TRUE(after.com.allFinite());
+  EXPECT_LT((after.bodies.bodies_w[0].translation - s.bodies_w[0].translation).norm(), 0.01);
+
+  // an absurd force makes speeds explode: caught the same way
+  world->SetKinematic(0, false);
+  world->ApplyBodyForce(0, 5, Vec3(1e9, 0, 0));
+  world->Step();
+  EXPECT_EQ(world->TakeEvents().size(), 1u);
+  EXPECT_TRUE(world->kinematic(0));
+}
+
+TEST(WorldTest, RejectsBadSpecsWithTheField) {
+  WorldSpec spec;
+  spec.timestep = 0;
+  auto w = World::Create(spec);
+  ASSERT_FALSE(w.ok());
+  EXPECT_EQ(w.error().where, "timestep");
+  spec.timestep = 0.001;
+  spec.objects.push_back(ObjectSpec{.name = "a b"});
+  w = World::Create(spec);
+  ASSERT_FALSE(w.ok());
+  EXPECT_EQ(w.error().where, "objects[0]");
+  spec.objects[0] = ObjectSpec{.name = "box", .shape = Shape::kBox, .size = Vec3(0.1, 0.1, 0)};
+  w = World::Create(spec);
+  ASSERT_FALSE(w.ok());
+  EXPECT_NE(w.error().why.find("positive"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tandem::physics
