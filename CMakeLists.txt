@@ -20,12 +20,14 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
 # Debian's MuJoCo config names /usr/include/libqhull_r: libqhull-dev must be installed
 find_package(mujoco 2.2 REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/anim)
 add_subdirectory(src/io)
+add_subdirectory(src/control)
 add_subdirectory(src/physics)
 add_subdirectory(apps)
 

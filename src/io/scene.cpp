@@ -1,0 +1,624 @@
+#include "tandem/io/scene.h"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <initializer_list>
+#include <limits>
+#include <span>
+#include <system_error>
+#include <utility>
+
+#include "tandem/anim/body_model.h"
+#include "tandem/io/file.h"
+
+namespace tandem::io {
+namespace {
+
+constexpr std::string_view kWhat = "cannot read scene";
+constexpr std::size_t kMaxSceneBytes = std::size_t{16} << 20;
+
+using Keys = std::span<const std::string_view>;
+
+// The keys of each table, in the order docs/scene-format.md lists them.
+constexpr std::string_view kSceneKeys[] = {"duration",    "timestep",  "gravity", "ground_friction",
+                                           "output_rate", "character", "object"};
+constexpr std::string_view kCharacterKeys[] = {"name",   "motion",     "start", "loop",
+                                               "offset", "yaw",        "mass",  "mapping",
+                                               "scale",  "controller", "kd"};
+constexpr std::string_view kKdKeys[] = {
+    "y",  "alpha",     "y_overrides",  "airborne",      "kp",
+    "dp", "max_force", "saturation_s", "saturation",    "damping",
+    "kq", "dq",        "tracker",      "strength_scale"};
+constexpr std::string_view kObjectKeys[] = {"name",         "shape",    "radius",   "half_length",
+                                            "half_extents", "mass",     "dynamic",  "position",
+                                            "rotation",     "velocity", "friction", "launch"};
+constexpr std::string_view kLaunchKeys[] = {"time",   "position", "velocity",
+                                            "target", "from",     "speed"};
+
+constexpr std::string_view kControllers[] = {"kd", "kinematic", "ragdoll"};
+constexpr std::string_view kAirborne[] = {"pure_dynamic", "from_root"};
+constexpr std::string_view kSaturations[] = {"bounded", "paper"};
+constexpr std::string_view kDampings[] = {"velocity_error", "absolute"};
+constexpr std::string_view kTrackers[] = {"pd", "stable_pd"};
+constexpr std::string_view kShapes[] = {"sphere", "box", "capsule"};
+
+std::string Join(Keys keys) {
+  std::string out;
+  for (std::string_view key : keys) {
+    if (!out.empty()) out += ", ";
+    out += key;
+  }
+  return out;
+}
+
+bool Contains(Keys keys, std::string_view key) {
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
+// Levenshtein distance, for "did you mean" hints on misspelt keys.
+std::size_t EditDistance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// "a string", "an integer", ... for "must be a number, got a string".
+std::string_view TypeName(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::date:
+      return "a date";
+    case toml::node_type::time:
+      return "a time";
+    case toml::node_type::date_time:
+      return "a date-time";
+    case toml::node_type::none:
+      break;
+  }
+  return "nothing";
+}
+
+// An interval of allowed values, e.g. (0, 0.05].
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false;
+  bool hi_open = false;
+
+  bool Holds(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  // The rule as the error states it: "> 0", ">= 0", "in [0, 1]", "in (0, 0.05]".
+  std::string Describe() const {
+    if (std::isinf(hi)) return fmt::format("{} {}", lo_open ? ">" : ">=", lo);
+    return fmt::format("in {}{}, {}{}", lo_open ? '(' : '[', lo, hi, hi_open ? ')' : ']');
+  }
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr Range kAnyNumber{};
+constexpr Range kPositive{0, kInf, true, false};
+constexpr Range kNonNegative{0, kInf, false, false};
+constexpr Range kUnit{0, 1, false, false};
+constexpr Range kTimestep{0, 0.05, true, false};
+
+bool IsName(std::string_view name) {
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-';
+  });
+}
+
+std::string SegmentNames() {
+  std::string out;
+  for (int s = 0; s < anim::kNumSegments; ++s) {
+    out += (s ? ", " : "") + std::string(anim::SegmentName(static_cast<anim::Segment>(s)));
+  }
+  return out;
+}
+
+// Where errors point: the scene file's name as the caller gave it.
+class Locator {
+ public:
+  explicit Locator(std::string file) : file_(std::move(file)) {}
+
+  Error At(const toml::source_region& where, std::string why) const {
+    return MakeFileError(std::string(kWhat), file_, static_cast<int>(where.begin.line),
+                         static_cast<int>(where.begin.column), std::move(why));
+  }
+
+ private:
+  std::string file_;
+};
+
+// One TOML table being read, with its path as the user writes it ("character[0].kd"; empty for
+// the top level). Each getter leaves `out` untouched when the key is absent.
+class TableReader {
+ public:
+  TableReader(const Locator& locator, const toml::table& table, std::string path)
+      : locator_(locator), table_(table), path_(std::move(path)) {}
+
+  const toml::table& table() const { return table_; }
+  const std::string& path() const { return path_; }
+
+  // "character[0].kd.alpha", or "duration" at the top level.
+  std::string PathOf(std::string_view key) const {
+    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
+  }
+  const toml::node* Find(std::string_view key) const { return table_.get(key); }
+  bool Has(std::string_view key) const { return table_.contains(key); }
+
+  Error At(const toml::node& node, std::string why) const {
+    return locator_.At(node.source(), std::move(why));
+  }
+  Error AtTable(std::string why) const { return locator_.At(table_.source(), std::move(why)); }
+
+  // The first key (in file order) that is not one of `known`.
+  Status CheckKeys(Keys known) const {
+    const toml::key* first = nullptr;
+    for (const auto& [key, value] : table_) {
+      if (Contains(known, key.str())) continue;
+      const auto& at = key.source().begin;
+      if (!first || std::pair(at.line, at.column) <
+                        std::pair(first->source().begin.line, first->source().begin.column)) {
+        first = &key;
+      }
+    }
+    if (!first) return {};
+    std::string why = fmt::format("unknown key '{}'", first->str());
+    if (!path_.empty()) why += fmt::format(" in {}", path_);
+    std::string_view best;
+    std::size_t best_distance = 3;  // suggest only close spellings
+    for (std::string_view candidate : known) {
+      const std::size_t d = EditDistance(first->str(), candidate);
+      if (d < best_distance) {
+        best_distance = d;
+        best = candidate;
+      }
+    }
+    if (!best.empty()) why += fmt::format(", did you mean '{}'?", best);
+    why += fmt::format(" (known: {})", Join(known));
+    return locator_.At(first->source(), std::move(why));
+  }
+
+  Status Number(std::string_view key, const Range& range, double* out) const {
+    const toml::node* node = Find(key);
+    if (!node) return {};
+    auto value = NumberOf(*node, PathOf(key), range);
+    if (!value) return value.error();
+    *out = *value;
+    return {};
+  }
+  Status Number(std::string_view key, const Range& range, std::optional<double>* out) const {
+    if (!Has(key)) return {};
+    double value = 0;
+    if (Status s = Number(key, range, &value); !s) return s;
+    *out = value;
+    return {};
+  }
+
+  Status Boolean(std::string_view key, bool* out) const {
+    const toml::node* node = Find(key);
+    if (!node) return {};
+    if (!node->is_boolean()) {
+      return At(*node,
+                fmt::format("{} must be true or false, got {}", PathOf(key), TypeName(*node)));
+    }
+    *out = **node->as_boolean();
+    return {};
+  }
+
+  // A non-empty string.
+  Status Text(std::string_view key, std::string* out) const {
+    const toml::node* node = Find(key);
+    if (!node) return {};
+    if (!node->is_string()) {
+      return At(*node, fmt::format("{} must be a string, got {}", PathOf(key), TypeName(*node)));
+    }
+    const std::string& text = **node->as_string();
+    if (text.empty()) return At(*node, fmt::format("{} must not be empty", PathOf(key)));
+    *out = text;
+    return {};
+  }
+
+  // One of `allowed`.
+  Status Choice(std::string_view key, Keys allowed, std::string* out) const {
+    const toml::node* node = Find(key);
+    if (!node) return {};
+    if (!node->is_string() || !Contains(allowed, **node->as_string())) {
+      const std::string got = node->is_string() ? fmt::format("'{}'", **node->as_string())
+                                                : std::string(TypeName(*node));
+      return At(*node,
+                fmt::format("{} must be one of {}, got {}", PathOf(key), Join(allowed), got));
+    }
+    *out = **node->as_string();
+    return {};
+  }
+
+  // Exactly 3 numbers, each in `range`.
+  Status Vector(std::string_view key, const Range& range, Vec3* out) const {
+    const toml::node* node = Find(key);
+    if (!node) return {};
+    const toml::array* array = node->as_array();
+    if (!array || array->size() != 3) {
+      const std::string got =
+          array ? fmt::format("{} values", array->size()) : std::string(TypeName(*node));
+      return At(*node, fmt::format("{} must be an array of 3 numbers [x, y, z], got {}",
+                                   PathOf(key), got));
+    }
+    Vec3 v;
+    for (int i = 0; i < 3; ++i) {
+      auto value = NumberOf(*array->get(i), fmt::format("{}[{}]", PathOf(key), i), range);
+      if (!value) return value.error();
+      v[i] = *value;
+    }
+    *out = v;
+    return {};
+  }
+  Status Vector(std::string_view key, const Range& range, std::optional<Vec3>* out) const {
+    if (!Has(key)) return {};
+    Vec3 v = Vec3::Zero();
+    if (Status s = Vector(key, range, &v); !s) return s;
+    *out = v;
+    return {};
+  }
+
+  // A nested table, or nullptr when absent.
+  Result<const toml::table*> Table(std::string_view key) const {
+    const toml::node* node = Find(key);
+    if (!node) return static_cast<const toml::table*>(nullptr);
+    if (!node->is_table()) {
+      return At(*node, fmt::format("{} must be a table, got {}", PathOf(key), TypeName(*node)));
+    }
+    return node->as_table();
+  }
+
+  // An array of tables ([[key]] sections), empty when absent.
+  Result<std::vector<const toml::table*>> Tables(std::string_view key) const {
+    std::vector<const toml::table*> out;
+    const toml::node* node = Find(key);
+    if (!node) return out;
+    const toml::array* array = node->as_array();
+    if (!array) {
+      return At(*node,
+                fmt::format("{0} must be an array of tables (write [[{0}]] sections), got {1}",
+                            PathOf(key), TypeName(*node)));
+    }
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      const toml::node& element = *array->get(i);
+      if (!element.is_table()) {
+        return At(element,
+                  fmt::format("{}[{}] must be a table, got {}", PathOf(key), i, TypeName(element)));
+      }
+      out.push_back(element.as_table());
+    }
+    return out;
+  }
+
+  // A finite number (integers are accepted) in `range`.
+  Result<double> NumberOf(const toml::node& node, const std::string& path,
+                          const Range& range) const {
+    double value = 0;
+    if (const auto* integer = node.as_integer()) {
+      value = static_cast<double>(**integer);
+    } else if (const auto* floating = node.as_floating_point()) {
+      value = **floating;
+    } else {
+      return At(node, fmt::format("{} must be a number, got {}", path, TypeName(node)));
+    }
+    if (!std::isfinite(value)) {
+      return At(node, fmt::format("{} must be a finite number, got {}", path, value));
+    }
+    if (!range.Holds(value)) {
+      return At(node, fmt::format("{} must be {}, got {}", path, range.Describe(), value));
+    }
+    return value;
+  }
+
+ private:
+  const Locator& locator_;
+  const toml::table& table_;
+  std::string path_;
+};
+
+// Resolves a path written in the scene against the scene file's folder, made absolute.
+std::filesystem::path Resolve(const std::filesystem::path& scene_file, const std::string& path) {
+  std::filesystem::path resolved = scene_file.parent_path() / std::filesystem::path(path);
+  std::error_code ec;
+  std::filesystem::path absolute = std::filesystem::absolute(resolved, ec);
+  return (ec ? resolved : absolute).lexically_normal();
+}
+
+// A required or optional name: non-empty, [A-Za-z0-9_-], unique among `taken`.
+Status ReadName(const TableReader& t, const std::vector<std::string>& taken, std::string* out) {
+  const toml::node* node = t.Find("name");
+  if (!node) return t.AtTable(fmt::format("{} is required", t.PathOf("name")));
+  if (Status s = t.Text("name", out); !s) return s;
+  if (!IsName(*out)) {
+    return t.At(*node, fmt::format("{} '{}' may only contain letters, digits, '_' and '-'",
+                                   t.PathOf("name"), *out));
+  }
+  const auto same = std::find(taken.begin(), taken.end(), *out);
+  if (same != taken.end()) {
+    return t.At(*node, fmt::format("{} '{}' is already the name of {}[{}]", t.PathOf("name"), *out,
+                                   t.path().substr(0, t.path().find('[')), same - taken.begin()));
+  }
+  return {};
+}
+
+Status ReadKd(const Locator& locator, const toml::table& table, std::string path, SceneKd* kd) {
+  const TableReader t(locator, table, std::move(path));
+  if (Status s = t.CheckKeys(kKdKeys); !s) return s;
+  if (Status s = t.Number("y", kUnit, &kd->y); !s) return s;
+  if (Status s = t.Number("alpha", kUnit, &kd->alpha); !s) return s;
+  auto overrides = t.Table("y_overrides");
+  if (!overrides) return overrides.error();
+  if (*overrides) {
+    const TableReader o(locator, **overrides, t.PathOf("y_overrides"));
+    for (const auto& [key, value] : **overrides) {
+      if (!anim::SegmentFromName(key.str())) {
+        return locator.At(key.source(), fmt::format("{} has unknown segment '{}' (known: {})",
+                                                    o.path(), key.str(), SegmentNames()));
+      }
+      double y = 0;
+      if (Status s = o.Number(key.str(), kUnit, &y); !s) return s;
+      kd->y_overrides[std::string(key.str())] = y;
+    }
+  }
+  if (Status s = t.Choice("airborne", kAirborne, &kd->airborne); !s) return s;
+  if (Status s = t.Number("kp", kNonNegative, &kd->kp); !s) return s;
+  if (Status s = t.Number("dp", kNonNegative, &kd->dp); !s) return s;
+  if (Status s = t.Number("max_force", kPositive, &kd->max_force); !s) return s;
+  if (Status s = t.Number("saturation_s", kPositive, &kd->saturation_s); !s) return s;
+  if (Status s = t.Choice("saturation", kSaturations, &kd->saturation); !s) return s;
+  if (Status s = t.Choice("damping", kDampings, &kd->damping); !s) return s;
+  if (Status s = t.Number("kq", kNonNegative, &kd->kq); !s) return s;
+  if (Status s = t.Number("dq", kNonNegative, &kd->dq); !s) return s;
+  if (Status s = t.Choice("tracker", kTrackers, &kd->tracker); !s) return s;
+  if (Status s = t.Number("strength_scale", kPositive, &kd->strength_scale); !s) return s;
+  return {};
+}
+
+Status ReadCharacter(const Locator& locator, const toml::table& table, std::string path,
+                     const std::filesystem::path& scene_file, const std::vector<std::string>& taken,
+                     SceneCharacter* c) {
+  const TableReader t(locator, table, std::move(path));
+  if (Status s = t.CheckKeys(kCharacterKeys); !s) return s;
+  if (Status s = ReadName(t, taken, &c->name); !s) return s;
+  if (!t.Has("motion")) {
+    return t.AtTable(
+        fmt::format("{} is required (the BVH file the character follows)", t.PathOf("motion")));
+  }
+  std::string motion;
+  if (Status s = t.Text("motion", &motion); !s) return s;
+  c->motion = Resolve(scene_file, motion);
+  if (Status s = t.Number("start", kNonNegative, &c->start); !s) return s;
+  if (Status s = t.Boolean("loop", &c->loop); !s) return s;
+  if (Status s = t.Vector("offset", kAnyNumber, &c->offset); !s) return s;
+  if (Status s = t.Number("yaw", kAnyNumber, &c->yaw); !s) return s;
+  if (Status s = t.Number("mass", kPositive, &c->mass); !s) return s;
+  if (t.Has("mapping")) {
+    std::string mapping;
+    if (Status s = t.Text("mapping", &mapping); !s) return s;
+    c->mapping = Resolve(scene_file, mapping);
+  }
+  if (Status s = t.Number("scale", kPositive, &c->scale); !s) return s;
+  std::string controller = "kd";
+  if (Status s = t.Choice("controller", kControllers, &controller); !s) return s;
+  c->controller = controller == "kinematic" ? SceneController::kKinematic
+                  : controller == "ragdoll" ? SceneController::kRagdoll
+                                            : SceneController::kKd;
+  auto kd = t.Table("kd");
+  if (!kd) return kd.error();
+  if (*kd) {
+    if (Status s = ReadKd(locator, **kd, t.PathOf("kd"), &c->kd); !s) return s;
+  }
+  return {};
+}
+
+Status ReadLaunch(const Locator& locator, const toml::table& table, std::string path,
+                  const std::vector<SceneCharacter>& characters, SceneLaunch* launch) {
+  const TableReader t(locator, table, std::move(path));
+  if (Status s = t.CheckKeys(kLaunchKeys); !s) return s;
+  if (Status s = t.Number("time", kNonNegative, &launch->time); !s) return s;
+  const bool absolute = t.Has("position") || t.Has("velocity");
+  if (t.Has("target") && absolute) {
+    const char* key = t.Has("position") ? "position" : "velocity";
+    return t.At(*t.Find(key),
+                fmt::format("{} has both target and {}: give target (an aimed launch) or "
+                            "position and velocity (an absolute launch), not both",
+                            t.path(), key));
+  }
+  if (!t.Has("target") && !(t.Has("position") && t.Has("velocity"))) {
+    const std::string missing = !absolute           ? "target, or position and velocity"
+                                : t.Has("position") ? "velocity (with position)"
+                                                    : "position (with velocity)";
+    return t.AtTable(fmt::format("{} needs {}", t.path(), missing));
+  }
+  if (absolute) {
+    for (const char* key : {"from", "speed"}) {
+      if (t.Has(key)) {
+        return t.At(*t.Find(key), fmt::format("{} applies to aimed launches (with target), not to "
+                                              "absolute ones (with position and velocity)",
+                                              t.PathOf(key)));
+      }
+    }
+    if (Status s = t.Vector("position", kAnyNumber, &launch->position); !s) return s;
+    if (Status s = t.Vector("velocity", kAnyNumber, &launch->velocity); !s) return s;
+    return {};
+  }
+  std::string target;
+  if (Status s = t.Text("target", &target); !s) return s;
+  const toml::node& target_node = *t.Find("target");
+  const auto colon = target.find(':');
+  if (colon == std::string::npos || target.find(':', colon + 1) != std::string::npos) {
+    return t.At(target_node,
+                fmt::format("{} must be \"character:segment\" (e.g. \"actor:thorax\"), "
+                            "got '{}'",
+                            t.PathOf("target"), target));
+  }
+  const std::string character = target.substr(0, colon);
+  const std::string segment = target.substr(colon + 1);
+  const bool known_character =
+      std::any_of(characters.begin(), characters.end(),
+                  [&](const SceneCharacter& c) { return c.name == character; });
+  if (!known_character) {
+    std::string names;
+    for (const SceneCharacter& c : characters) names += (names.empty() ? "" : ", ") + c.name;
+    return t.At(target_node, fmt::format("{} names unknown character '{}' (characters: {})",
+                                         t.PathOf("target"), character, names));
+  }
+  if (!anim::SegmentFromName(segment)) {
+    return t.At(target_node, fmt::format("{} names unknown segment '{}' (known: {})",
+                                         t.PathOf("target"), segment, SegmentNames()));
+  }
+  launch->target = target;
+  if (Status s = t.Vector("from", kAnyNumber, &launch->from); !s) return s;
+  if (Status s = t.Number("speed", kPositive, &launch->speed); !s) return s;
+  return {};
+}
+
+Status ReadObject(const Locator& locator, const toml::table& table, std::string path,
+                  const std::vector<SceneCharacter>& characters,
+                  const std::vector<std::string>& taken, SceneObject* o) {
+  const TableReader t(locator, table, std::move(path));
+  if (Status s = t.CheckKeys(kObjectKeys); !s) return s;
+  if (Status s = ReadName(t, taken, &o->name); !s) return s;
+  if (Status s = t.Choice("shape", kShapes, &o->shape); !s) return s;
+  // sizes that do not apply to the shape are mistakes, not silently ignored
+  const struct {
+    const char* key;
+    bool applies;
+    const char* shapes;
+  } sizes[] = {{"radius", o->shape != "box", "spheres and capsules"},
+               {"half_length", o->shape == "capsule", "capsules"},
+               {"half_extents", o->shape == "box", "boxes"}};
+  for (const auto& size : sizes) {
+    if (t.Has(size.key) && !size.applies) {
+      return t.At(*t.Find(size.key), fmt::format("{} applies to {}, not to shape '{}'",
+                                                 t.PathOf(size.key), size.shapes, o->shape));
+    }
+  }
+  if (Status s = t.Number("radius", kPositive, &o->radius); !s) return s;
+  if (Status s = t.Number("half_length", kPositive, &o->half_length); !s) return s;
+  if (Status s = t.Vector("half_extents", kPositive, &o->half_extents); !s) return s;
+  if (Status s = t.Number("mass", kPositive, &o->mass); !s) return s;
+  if (Status s = t.Boolean("dynamic", &o->dynamic); !s) return s;
+  if (Status s = t.Vector("position", kAnyNumber, &o->position); !s) return s;
+  if (Status s = t.Vector("rotation", kAnyNumber, &o->rotation); !s) return s;
+  if (t.Has("velocity") && !o->dynamic) {
+    return t.At(*t.Find("velocity"), fmt::format("{} needs a dynamic object ({}.dynamic is false)",
+                                                 t.PathOf("velocity"), t.path()));
+  }
+  if (Status s = t.Vector("velocity", kAnyNumber, &o->velocity); !s) return s;
+  if (Status s = t.Number("friction", kNonNegative, &o->friction); !s) return s;
+  auto launches = t.Tables("launch");
+  if (!launches) return launches.error();
+  if (!launches->empty() && !o->dynamic) {
+    return t.At(*t.Find("launch"), fmt::format("{} needs a dynamic object ({}.dynamic is false)",
+                                               t.PathOf("launch"), t.path()));
+  }
+  for (std::size_t i = 0; i < launches->size(); ++i) {
+    SceneLaunch launch;
+    if (Status s = ReadLaunch(locator, *(*launches)[i],
+                              fmt::format("{}[{}]", t.PathOf("launch"), i), characters, &launch);
+        !s) {
+      return s;
+    }
+    o->launches.push_back(std::move(launch));
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<Scene> ParseScene(std::string_view text, const std::filesystem::path& file) {
+  const std::string file_name = file.string();
+  const Locator locator(file_name);
+  toml::table table;
+  try {
+    table = toml::parse(text, std::string_view(file_name));
+  } catch (const toml::parse_error& e) {
+    return locator.At(e.source(), std::string(e.description()));
+  }
+
+  Scene scene;
+  scene.file = file;
+  const TableReader t(locator, table, "");
+  if (Status s = t.CheckKeys(kSceneKeys); !s) return s.error();
+  if (Status s = t.Number("duration", kPositive, &scene.duration); !s) return s.error();
+  if (Status s = t.Number("timestep", kTimestep, &scene.timestep); !s) return s.error();
+  if (Status s = t.Vector("gravity", kAnyNumber, &scene.gravity); !s) return s.error();
+  if (Status s = t.Number("ground_friction", kPositive, &scene.ground_friction); !s) {
+    return s.error();
+  }
+  if (Status s = t.Number("output_rate", kPositive, &scene.output_rate); !s) return s.error();
+
+  auto characters = t.Tables("character");
+  if (!characters) return characters.error();
+  if (characters->empty()) {
+    return t.AtTable("the scene needs at least one [[character]] section");
+  }
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < characters->size(); ++i) {
+    SceneCharacter c;
+    if (Status s = ReadCharacter(locator, *(*characters)[i], fmt::format("character[{}]", i), file,
+                                 names, &c);
+        !s) {
+      return s.error();
+    }
+    names.push_back(c.name);
+    scene.characters.push_back(std::move(c));
+  }
+
+  auto objects = t.Tables("object");
+  if (!objects) return objects.error();
+  names.clear();
+  for (std::size_t i = 0; i < objects->size(); ++i) {
+    SceneObject o;
+    if (Status s = ReadObject(locator, *(*objects)[i], fmt::format("object[{}]", i),
+                              scene.characters, names, &o);
+        !s) {
+      return s.error();
+    }
+    names.push_back(o.name);
+    scene.objects.push_back(std::move(o));
+  }
+  return scene;
+}
+
+Result<Scene> ReadScene(const std::filesystem::path& file) {
+  auto text = ReadFile(file, kMaxSceneBytes);
+  if (!text) {
+    Error e = text.error();
+    e.what = std::string(kWhat);
+    return e;
+  }
+  return ParseScene(*text, file);
+}
+
+}  // namespace tandem::io
