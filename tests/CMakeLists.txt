@@ -13,7 +13,7 @@ tandem_add_test(anim_test
   LIBS tandem::anim tandem::io)
 tandem_add_test(io_test
   SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp
-          io/mocap_files_test.cpp io/gltf_export_test.cpp
+          io/mocap_files_test.cpp io/gltf_export_test.cpp io/scene_test.cpp
   LIBS tandem::io fmt::fmt TinyGLTF::TinyGLTF)
 
 tandem_add_test(apps_test SOURCES apps/cli_test.cpp
@@ -40,3 +40,4 @@ add_test(NAME module_layering
 
 tandem_add_test(physics_test SOURCES physics/world_test.cpp
   LIBS tandem::physics tandem::io)
+tandem_add_test(control_test SOURCES control/saturation_test.cpp control/cartesian_servo_test.cpp control/joint_tracker_test.cpp control/stable_pd_test.cpp control/support_test.cpp LIBS tandem::control)

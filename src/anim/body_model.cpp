@@ -6,7 +6,10 @@
 #include <cctype>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <optional>
+
+#include "tandem/anim/kinematics.h"
 
 namespace tandem::anim {
 namespace {
@@ -512,6 +515,57 @@ Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w) {
     mass += body.mass;
   }
   return mass > 0 ? Vec3(sum / mass) : Vec3::Zero();
+}
+
+}  // namespace tandem::anim
+
+namespace tandem::anim {
+
+double EstimateFloorHeight(const BodyModel& model, const Motion& motion) {
+  if (motion.num_frames == 0) return 0;
+  std::vector<double> lowest(motion.num_frames);
+  std::vector<Transform> world(motion.num_joints());
+  const auto t = motion.translation_frames();
+  const auto r = motion.rotation_frames();
+  for (int f = 0; f < motion.num_frames; ++f) {
+    ForwardKinematics(motion.skeleton, t[f], r[f], world);
+    double z = std::numeric_limits<double>::infinity();
+    for (Segment s : {Segment::kFootLeft, Segment::kFootRight}) {
+      const Body& foot = model.body(s);
+      const Transform& w = world[foot.joint];
+      for (const Vec3& p : {foot.capsule_from, foot.capsule_to}) {
+        z = std::min(z, w.Apply(p).z() - foot.radius);
+      }
+    }
+    lowest[f] = z;
+  }
+  const std::size_t k = lowest.size() / 20;
+  std::nth_element(lowest.begin(), lowest.begin() + k, lowest.end());
+  return lowest[k];
+}
+
+}  // namespace tandem::anim
+
+namespace tandem::anim {
+
+Pose PoseFromBodies(const BodyModel& model, const Skeleton& skeleton,
+                    std::span<const Transform> bodies_w, const Pose& reference) {
+  Pose pose = reference;
+  std::vector<Transform> world(skeleton.num_joints());
+  for (int j = 0; j < skeleton.num_joints(); ++j) {
+    const int p = skeleton.parents[j];
+    const Transform parent = p < 0 ? Transform::Identity() : world[p];
+    const int b = model.joint_to_body[j];
+    if (b >= 0 && model.bodies[b].joint == j) {
+      world[j] = bodies_w[b];
+      const Transform local = parent.Inverse() * bodies_w[b];
+      pose.rotations[j] = local.rotation.normalized();
+      if (b == 0) pose.translations[j] = local.translation;
+    } else {
+      world[j] = parent * Transform{pose.rotations[j], pose.translations[j]};
+    }
+  }
+  return pose;
 }
 
 }  // namespace tandem::anim

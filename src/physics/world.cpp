@@ -448,14 +448,7 @@ void World::Step() {
     while (ids.next_launch < launches.size() &&
            launches[ids.next_launch].time <= d->time + 0.5 * m->opt.timestep) {
       const Launch& l = launches[ids.next_launch++];
-      for (int k = 0; k < 3; ++k) {
-        d->qpos[ids.qpos + k] = l.position[k];
-        d->qvel[ids.dof + k] = l.velocity[k];
-        d->qvel[ids.dof + 3 + k] = 0;
-      }
-      w.events.push_back(
-          {WorldEvent::Kind::kLaunch, d->time, static_cast<int>(o),
-           fmt::format("{} launched at {:.2f} m/s", w.spec.objects[o].name, l.velocity.norm())});
+      LaunchObject(static_cast<int>(o), l.position, l.velocity);
     }
   }
   // kinematic characters start the step on their target
@@ -525,6 +518,20 @@ std::vector<Contact> World::Contacts() const {
 }
 
 std::vector<WorldEvent> World::TakeEvents() { return std::exchange(impl_->events, {}); }
+
+void World::LaunchObject(int o, const Vec3& position, const Vec3& velocity) {
+  const ObjectIds& ids = impl_->objects[o];
+  TANDEM_ASSERT(ids.body >= 0, "only dynamic objects can be launched");
+  mjData* d = impl_->d();
+  for (int k = 0; k < 3; ++k) {
+    d->qpos[ids.qpos + k] = position[k];
+    d->qvel[ids.dof + k] = velocity[k];
+    d->qvel[ids.dof + 3 + k] = 0;
+  }
+  impl_->events.push_back(
+      {WorldEvent::Kind::kLaunch, d->time, o,
+       fmt::format("{} launched at {:.2f} m/s", impl_->spec.objects[o].name, velocity.norm())});
+}
 
 Transform World::ObjectPose(int o) const {
   const ObjectIds& ids = impl_->objects[o];

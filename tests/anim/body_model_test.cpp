@@ -77,3 +77,34 @@ INSTANTIATE_TEST_SUITE_P(SharedCaptures, BodyModelCaptureTest,
 
 }  // namespace
 }  // namespace tandem::anim
+
+namespace tandem::anim {
+namespace {
+
+// bodies from a pose -> pose from those bodies gives the pose back for every body joint
+TEST(BodyModelTest, PoseFromBodiesInvertsBodyTransforms) {
+  for (const char* name : {"cmu_07_01_walk", "bandai1_kick_normal_001"}) {
+    std::filesystem::path file;
+    for (const auto& p : tandem::testing::MocapFiles()) {
+      if (p.filename().string().find(name) != std::string::npos) file = p;
+    }
+    auto clip = io::ReadBvh(file);
+    ASSERT_TRUE(clip.ok());
+    const Motion& m = clip->motion;
+    auto model = BuildBodyModel(m.skeleton, ForwardKinematics(m.skeleton, m.frame(0)));
+    ASSERT_TRUE(model.ok());
+    const Pose target = m.frame(m.num_frames / 2);
+    const auto bodies = BodyTransforms(*model, ForwardKinematics(m.skeleton, target));
+    // a reference that differs from the target everywhere a body decides
+    const Pose back = PoseFromBodies(*model, m.skeleton, bodies, m.frame(0));
+    const auto world = ForwardKinematics(m.skeleton, back);
+    for (int b = 0; b < model->num_bodies(); ++b) {
+      const int j = model->bodies[b].joint;
+      EXPECT_LT(QuatAngularDistance(world[j].rotation, bodies[b].rotation), 1e-9) << name << b;
+    }
+    EXPECT_LT((world[model->bodies[0].joint].translation - bodies[0].translation).norm(), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace tandem::anim

@@ -23,6 +23,7 @@
 #include <string_view>
 #include <vector>
 
+#include "tandem/anim/motion.h"
 #include "tandem/anim/skeleton.h"
 #include "tandem/core/error.h"
 #include "tandem/core/math.h"
@@ -115,5 +116,26 @@ std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Tr
 
 // [m] Centre of mass of the whole body, world frame, from the joints' world transforms.
 Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w);
+
+}  // namespace tandem::anim
+
+namespace tandem::anim {
+
+// [m] Height of the floor a capture was recorded on, in the motion's coordinates: the 5th
+// percentile over frames of the lowest point of the two feet's geometry (capsule surface), so
+// airborne frames and the odd glitch below the floor do not count. Subtract it from the root
+// height and the simulated feet start on the ground, not in it or above it.
+double EstimateFloorHeight(const BodyModel& model, const Motion& motion);
+
+}  // namespace tandem::anim
+
+namespace tandem::anim {
+
+// The skeleton pose whose bodies are at `bodies_w` (nbodies): each body's joint gets the local
+// rotation that puts it at its body's world rotation, the pelvis joint also its position; joints
+// merged into a body, and joints above the pelvis, keep their local transform from `reference`
+// (typically the target pose at the same time, so fingers and toes keep the capture's motion).
+Pose PoseFromBodies(const BodyModel& model, const Skeleton& skeleton,
+                    std::span<const Transform> bodies_w, const Pose& reference);
 
 }  // namespace tandem::anim

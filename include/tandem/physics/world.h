@@ -149,6 +149,9 @@ class World {
   // Events since the last call.
   std::vector<WorldEvent> TakeEvents();
 
+  // Puts a dynamic object at `position` [m] moving at `velocity` [m/s] now (records a launch).
+  void LaunchObject(int object, const Vec3& position, const Vec3& velocity);
+
   Transform ObjectPose(int object) const;
   Vec3 ObjectVelocity(int object) const;
 

@@ -1,0 +1,115 @@
+// A simulation: a physics world whose characters follow motions under their controllers, with the
+// measurements `tandem run` reports (tracking error, falls, contacts, energy, y) and an event log.
+// One tick: sample each character's target, control, step, measure.
+//
+// Usage:
+//   auto sim = control::Simulation::Create(spec);   // Result<Simulation>
+//   while (sim->time() < duration) sim->Step();
+//   sim->metrics(0).tracking_error_mean;
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tandem/anim/body_model.h"
+#include "tandem/anim/motion.h"
+#include "tandem/control/kd_controller.h"
+#include "tandem/core/error.h"
+#include "tandem/physics/world.h"
+
+namespace tandem::control {
+
+enum class ControllerKind { kKd, kKinematic, kRagdoll };
+
+struct CharacterSetup {
+  std::string name;
+  anim::Motion motion;  // the target, placed in the world (see PlaceMotion)
+  anim::BodyModel body;
+  double start = 0;   // [s] motion time at simulation time 0
+  bool loop = false;  // past the end: loop (true) or hold the last pose
+  ControllerKind controller = ControllerKind::kKd;
+  KdParams kd;
+  double joint_damping = 1.0;  // [N m s/rad] passive damping in the model
+};
+
+// A launch aimed at a character's body, resolved when it is due.
+struct AimedLaunch {
+  int object = -1;  // object index
+  double time = 0;  // [s]
+  int character = -1;
+  anim::Segment segment = anim::Segment::kThorax;
+  Vec3 from = Vec3(2, 0, 0);  // [m] start relative to the body's centre of mass, world axes
+  double speed = 6;           // [m/s]
+};
+
+struct SimulationSpec {
+  double timestep = 0.001;
+  Vec3 gravity = Vec3(0, 0, -9.81);
+  double ground_friction = 1.0;
+  std::vector<CharacterSetup> characters;
+  std::vector<physics::ObjectSpec> objects;  // absolute launches inside
+  std::vector<AimedLaunch> aimed_launches;
+};
+
+// The measurements of one character at the current step.
+struct CharacterMetrics {
+  double tracking_error_mean = 0;  // [m] mean over bodies of |com - target com|
+  double tracking_error_max = 0;   // [m] max over bodies
+  double root_height = 0;          // [m] pelvis origin above the ground
+  double target_root_height = 0;   // [m]
+  int contacts = 0;                // contacts the character is part of
+  double kinetic_energy = 0;       // [J]
+  std::vector<double> y;           // (nbodies) KD weights (1 kinematic, 0 ragdoll)
+  bool fallen = false;             // the pelvis is below 0.5 m while the target's is not
+  bool has_fallen = false;         // fallen at any step so far
+};
+
+struct SimulationEvent {
+  std::string kind;       // "contact_begin", "fall", "divergence", "launch"
+  double time = 0;        // [s]
+  std::string character;  // or the object for launches
+  std::string detail;
+};
+
+class Simulation {
+ public:
+  static Result<Simulation> Create(SimulationSpec spec);
+
+  double time() const { return world_.time(); }
+  const physics::World& world() const { return world_; }
+  physics::World& world() { return world_; }
+  const SimulationSpec& spec() const { return spec_; }
+  int num_characters() const { return static_cast<int>(spec_.characters.size()); }
+
+  void Step();
+
+  const CharacterMetrics& metrics(int character) const { return metrics_[character]; }
+  // The simulated pose on the character's original skeleton (merged joints from the target).
+  anim::Pose SimulatedPose(int character) const;
+  anim::Pose TargetPose(int character) const;
+  std::vector<SimulationEvent> TakeEvents();
+
+ private:
+  Simulation(SimulationSpec spec, physics::World world);
+  double MotionTime(int character, double t) const;
+  void Measure(int character, const std::vector<physics::Contact>& contacts);
+
+  SimulationSpec spec_;
+  physics::World world_;
+  std::vector<std::optional<KdController>> controllers_;
+  std::vector<physics::KinematicState> targets_;
+  std::vector<CharacterMetrics> metrics_;
+  std::vector<std::vector<bool>> was_in_contact_;
+  std::vector<bool> fallen_;
+  std::vector<bool> aimed_done_;
+  std::vector<SimulationEvent> events_;
+};
+
+// The motion moved into the world: the floor (EstimateFloorHeight) lowered to z = 0, then turned
+// by `yaw` [rad] about Z and shifted by `offset` [m].
+anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body, double yaw,
+                         const Vec3& offset);
+
+}  // namespace tandem::control

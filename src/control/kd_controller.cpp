@@ -1,0 +1,121 @@
+#include "tandem/control/kd_controller.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tandem::control {
+namespace {
+
+// [kg m^2] transverse moment of a capsule-like segment about its centre of mass (a solid
+// cylinder's, m (3 r^2 + L^2) / 12): the axis the servo mostly has to hold.
+double TransverseInertia(const anim::Body& body) {
+  const double length = (body.capsule_to - body.capsule_from).norm() + 2 * body.radius;
+  return body.mass * (3 * body.radius * body.radius + length * length) / 12.0;
+}
+
+bool IsSupport(const physics::ContactSide& other, const physics::WorldSpec& spec) {
+  if (other.kind == physics::ContactSide::Kind::kGround) return true;
+  // standing on a box or hanging from a bar: a fixed object is ground too
+  return other.kind == physics::ContactSide::Kind::kObject && !spec.objects[other.index].dynamic;
+}
+
+}  // namespace
+
+KdController::KdController(const anim::BodyModel& model, const KdParams& params)
+    : model_(&model),
+      params_(params),
+      parents_(BodyParents(model)),
+      filter_(params.support.smoothing_time) {
+  const int n = model.num_bodies();
+  for (const anim::Body& body : model.bodies) {
+    CartesianServoParams servo =
+        CartesianServoParamsForBody(body.mass, TransverseInertia(body), params.servo);
+    if (params.k_p) servo.k_p = *params.k_p;
+    if (params.d_p) servo.d_p = *params.d_p;
+    if (params.max_force) servo.max_force = *params.max_force;
+    if (params.saturation_s) servo.s = *params.saturation_s;
+    servo_.push_back(servo);
+    const double strength = body.strength * params.strength_scale;
+    strength_.push_back(strength);
+    tracker_.push_back(ScaledForStrength(params.tracker, strength));
+  }
+  y_.assign(n, 0.0);
+  y_target_.assign(n, 0.0);
+  supports_ = std::make_unique<bool[]>(n);
+}
+
+void KdController::Apply(physics::World& world, int c, const physics::KinematicState& target,
+                         std::span<const physics::Contact> contacts) {
+  const anim::BodyModel& model = *model_;
+  const int n = model.num_bodies();
+
+  // supports: bodies touching the ground or a fixed object
+  std::fill(supports_.get(), supports_.get() + n, false);
+  for (const physics::Contact& contact : contacts) {
+    for (const auto& [self, other] : {std::pair{contact.a, contact.b}, {contact.b, contact.a}}) {
+      if (self.kind == physics::ContactSide::Kind::kCharacter && self.index == c &&
+          IsSupport(other, world.spec())) {
+        supports_[self.body] = true;
+      }
+    }
+  }
+
+  // KD weights: fixed, or Eq. 8 smoothed over time, then the per-body overrides
+  if (params_.fixed_y) {
+    std::fill(y_.begin(), y_.end(), std::clamp(*params_.fixed_y, 0.0, 1.0));
+  } else {
+    SupportWeights(parents_, supports(), params_.support, {}, y_target_);
+    const auto smoothed = filter_.Update(y_target_, world.spec().timestep);
+    std::copy(smoothed.begin(), smoothed.end(), y_.begin());
+  }
+  if (!params_.y_overrides.empty()) {
+    for (int b = 0; b < n; ++b) {
+      if (!std::isnan(params_.y_overrides[b])) y_[b] = std::clamp(params_.y_overrides[b], 0.0, 1.0);
+    }
+  }
+
+  const physics::CharacterState state = world.GetCharacterState(c);
+  const physics::JointState joints = world.GetJointState(c);
+  for (int b = 0; b < n; ++b) {
+    const anim::Body& body = model.bodies[b];
+    // servo at the centre of mass: the force then makes no torque about it
+    const Transform& t_w = target.bodies_w[b];
+    const Vec3 t_com_offset = t_w.rotation * body.com;
+    BodyState wanted{
+        t_w.Apply(body.com), t_w.rotation,
+        target.linear_velocities_w[b] + target.angular_velocities_w[b].cross(t_com_offset),
+        target.angular_velocities_w[b]};
+    const Transform& s_w = state.bodies.bodies_w[b];
+    const Vec3 s_com_offset = s_w.rotation * body.com;
+    BodyState current{state.com_positions_w[b], s_w.rotation,
+                      state.bodies.linear_velocities_w[b] +
+                          state.bodies.angular_velocities_w[b].cross(s_com_offset),
+                      state.bodies.angular_velocities_w[b]};
+    if (y_[b] > 0) {
+      const Wrench w = CartesianServo(servo_[b], wanted, current, y_[b]);
+      world.ApplyBodyForce(c, b, w.force_w);
+      world.ApplyBodyTorque(c, b, w.torque_w);
+    }
+    if (body.parent < 0) continue;
+
+    // joint tracker (Eq. 7) on the joint to the parent, in the child frame
+    const Transform& p_w = target.bodies_w[body.parent];
+    const Quat target_relative = p_w.rotation.conjugate() * t_w.rotation;
+    const Vec3 target_velocity =
+        t_w.rotation.conjugate() *
+        (target.angular_velocities_w[b] - target.angular_velocities_w[body.parent]);
+    if (body.kind == anim::BodyJointKind::kHinge) {
+      const Vec3& axis = body.hinge_axis;
+      const double tau = HingeJointTorque(
+          tracker_[b], joints.hinge_angles[b], joints.velocities[b].dot(axis),
+          HingeAngle(target_relative, axis), target_velocity.dot(axis), strength_[b]);
+      world.ApplyJointTorque(c, b, axis * tau);
+    } else {
+      const Vec3 tau = BallJointTorque(tracker_[b], joints.rotations[b], joints.velocities[b],
+                                       target_relative, target_velocity, strength_[b]);
+      world.ApplyJointTorque(c, b, tau);
+    }
+  }
+}
+
+}  // namespace tandem::control

@@ -1,0 +1,217 @@
+#include "tandem/control/simulation.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tandem/anim/kinematics.h"
+#include "tandem/anim/sampling.h"
+
+namespace tandem::control {
+namespace {
+
+constexpr double kFallHeight = 0.5;  // [m] the pelvis below this has fallen (if the target's not)
+
+bool InvolvesCharacter(const physics::Contact& c, int character) {
+  return (c.a.kind == physics::ContactSide::Kind::kCharacter && c.a.index == character) ||
+         (c.b.kind == physics::ContactSide::Kind::kCharacter && c.b.index == character);
+}
+
+}  // namespace
+
+anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body, double yaw,
+                         const Vec3& offset) {
+  anim::Motion out = motion;
+  const double floor = anim::EstimateFloorHeight(body, motion);
+  const Transform place{Quat(Eigen::AngleAxisd(yaw, Vec3::UnitZ())), offset};
+  auto t = out.translation_frames();
+  auto r = out.rotation_frames();
+  for (int f = 0; f < out.num_frames; ++f) {
+    // joint 0 is in the world frame: moving it moves the whole character
+    const Transform root{r(f, 0), t(f, 0) - Vec3(0, 0, floor)};
+    const Transform placed = place * root;
+    t(f, 0) = placed.translation;
+    r(f, 0) = placed.rotation;
+  }
+  return out;
+}
+
+Simulation::Simulation(SimulationSpec spec, physics::World world)
+    : spec_(std::move(spec)), world_(std::move(world)) {}
+
+Result<Simulation> Simulation::Create(SimulationSpec spec) {
+  physics::WorldSpec ws;
+  ws.timestep = spec.timestep;
+  ws.gravity = spec.gravity;
+  ws.ground_friction = spec.ground_friction;
+  for (const CharacterSetup& c : spec.characters) {
+    if (c.motion.num_frames < 1) {
+      return Error{"cannot set up the simulation", c.name, "the character's motion is empty"};
+    }
+    ws.characters.push_back(
+        physics::CharacterSpec{.name = c.name, .body = c.body, .joint_damping = c.joint_damping});
+  }
+  ws.objects = spec.objects;
+  for (const AimedLaunch& a : spec.aimed_launches) {
+    if (a.object < 0 || a.object >= static_cast<int>(ws.objects.size()) ||
+        !ws.objects[a.object].dynamic || a.character < 0 ||
+        a.character >= static_cast<int>(spec.characters.size()) || !(a.speed > 0)) {
+      return Error{"cannot set up the simulation", "launch",
+                   "an aimed launch needs a dynamic object, a character and a speed > 0"};
+    }
+  }
+  auto world = physics::World::Create(ws);
+  if (!world) return world.error();
+
+  Simulation sim(std::move(spec), std::move(*world));
+  const int n = sim.num_characters();
+  sim.metrics_.resize(n);
+  sim.targets_.resize(n);
+  sim.fallen_.assign(n, false);
+  sim.aimed_done_.assign(sim.spec_.aimed_launches.size(), false);
+  for (int c = 0; c < n; ++c) {
+    const CharacterSetup& setup = sim.spec_.characters[c];
+    sim.controllers_.emplace_back();
+    if (setup.controller == ControllerKind::kKd) {
+      sim.controllers_.back().emplace(setup.body, setup.kd);
+    }
+    sim.was_in_contact_.emplace_back(setup.body.num_bodies(), false);
+    // start on the motion, moving as it moves
+    sim.targets_[c] = physics::SampleKinematicState(setup.body, setup.motion, sim.MotionTime(c, 0));
+    sim.world_.SetKinematicTarget(c, sim.targets_[c]);
+    sim.world_.SetCharacterState(c, sim.targets_[c]);
+    sim.world_.SetKinematic(c, setup.controller == ControllerKind::kKinematic);
+    sim.Measure(c, sim.world_.Contacts());
+  }
+  return sim;
+}
+
+double Simulation::MotionTime(int c, double t) const {
+  const CharacterSetup& setup = spec_.characters[c];
+  const double duration = setup.motion.duration();
+  double m = setup.start + t;
+  if (setup.loop && duration > 0) m = std::fmod(m, duration);
+  return std::clamp(m, 0.0, duration);
+}
+
+void Simulation::Step() {
+  const double t_next = world_.time() + spec_.timestep;
+  const std::vector<physics::Contact> contacts = world_.Contacts();
+
+  // aimed launches: from beside the body, ballistic, leading the body's own motion
+  for (std::size_t i = 0; i < spec_.aimed_launches.size(); ++i) {
+    const AimedLaunch& a = spec_.aimed_launches[i];
+    if (aimed_done_[i] || a.time > world_.time() + 0.5 * spec_.timestep) continue;
+    aimed_done_[i] = true;
+    const physics::CharacterState s = world_.GetCharacterState(a.character);
+    const int b = spec_.characters[a.character].body.segment_to_body[static_cast<int>(a.segment)];
+    if (b < 0) continue;
+    const Vec3 aim = s.com_positions_w[b];
+    const Vec3 start = aim + a.from;
+    const double flight = a.from.norm() / a.speed;
+    const Vec3 lead = s.bodies.linear_velocities_w[b] * flight;
+    const Vec3 velocity = (aim + lead - start) / flight - 0.5 * spec_.gravity * flight;
+    world_.LaunchObject(a.object, start, velocity);
+  }
+
+  for (int c = 0; c < num_characters(); ++c) {
+    const CharacterSetup& setup = spec_.characters[c];
+    targets_[c] = physics::SampleKinematicState(setup.body, setup.motion, MotionTime(c, t_next));
+    world_.SetKinematicTarget(c, targets_[c]);
+    if (controllers_[c] && !world_.kinematic(c)) {
+      controllers_[c]->Apply(world_, c, targets_[c], contacts);
+    }
+  }
+  world_.Step();
+
+  for (const physics::WorldEvent& e : world_.TakeEvents()) {
+    const bool launch = e.kind == physics::WorldEvent::Kind::kLaunch;
+    events_.push_back({launch ? "launch" : "divergence", e.time,
+                       launch ? spec_.objects[e.index].name : spec_.characters[e.index].name,
+                       e.detail});
+  }
+  const std::vector<physics::Contact> after = world_.Contacts();
+  for (int c = 0; c < num_characters(); ++c) Measure(c, after);
+}
+
+void Simulation::Measure(int c, const std::vector<physics::Contact>& contacts) {
+  const CharacterSetup& setup = spec_.characters[c];
+  const anim::BodyModel& body = setup.body;
+  const physics::CharacterState s = world_.GetCharacterState(c);
+  const physics::KinematicState& target = targets_[c];
+  CharacterMetrics& m = metrics_[c];
+  const int n = body.num_bodies();
+  double sum = 0;
+  m.tracking_error_max = 0;
+  for (int b = 0; b < n; ++b) {
+    const double e = (s.com_positions_w[b] - target.bodies_w[b].Apply(body.bodies[b].com)).norm();
+    sum += e;
+    m.tracking_error_max = std::max(m.tracking_error_max, e);
+  }
+  m.tracking_error_mean = sum / n;
+  m.root_height = s.bodies.bodies_w[0].translation.z();
+  m.target_root_height = target.bodies_w[0].translation.z();
+  m.kinetic_energy = s.kinetic_energy;
+  m.contacts = static_cast<int>(std::count_if(
+      contacts.begin(), contacts.end(), [&](const auto& k) { return InvolvesCharacter(k, c); }));
+  if (controllers_[c]) {
+    const auto y = controllers_[c]->y();
+    m.y.assign(y.begin(), y.end());
+  } else {
+    m.y.assign(n, setup.controller == ControllerKind::kKinematic ? 1.0 : 0.0);
+  }
+
+  // contacts begun, per body
+  std::vector<bool> touching(n, false);
+  std::vector<std::string> with(n);
+  for (const physics::Contact& k : contacts) {
+    for (const auto& [self, other] : {std::pair{k.a, k.b}, {k.b, k.a}}) {
+      if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
+      touching[self.body] = true;
+      switch (other.kind) {
+        case physics::ContactSide::Kind::kGround:
+          with[self.body] = "ground";
+          break;
+        case physics::ContactSide::Kind::kObject:
+          with[self.body] = spec_.objects[other.index].name;
+          break;
+        case physics::ContactSide::Kind::kCharacter:
+          with[self.body] = spec_.characters[other.index].name + ":" +
+                            spec_.characters[other.index].body.bodies[other.body].name;
+          break;
+      }
+    }
+  }
+  for (int b = 0; b < n; ++b) {
+    if (touching[b] && !was_in_contact_[c][b]) {
+      events_.push_back({"contact_begin", world_.time(), setup.name,
+                         fmt::format("{} touches {}", body.bodies[b].name, with[b])});
+    }
+    was_in_contact_[c][b] = touching[b];
+  }
+  m.fallen = m.root_height < kFallHeight && m.target_root_height >= kFallHeight + 0.1;
+  if (m.fallen && !fallen_[c]) {
+    events_.push_back({"fall", world_.time(), setup.name,
+                       fmt::format("pelvis at {:.2f} m, target at {:.2f} m", m.root_height,
+                                   m.target_root_height)});
+  }
+  fallen_[c] = fallen_[c] || m.fallen;
+  m.has_fallen = fallen_[c];
+}
+
+anim::Pose Simulation::SimulatedPose(int c) const {
+  const CharacterSetup& setup = spec_.characters[c];
+  const physics::CharacterState s = world_.GetCharacterState(c);
+  const anim::Pose reference = anim::SampleMotion(setup.motion, MotionTime(c, world_.time()));
+  return anim::PoseFromBodies(setup.body, setup.motion.skeleton, s.bodies.bodies_w, reference);
+}
+
+anim::Pose Simulation::TargetPose(int c) const {
+  const CharacterSetup& setup = spec_.characters[c];
+  return anim::SampleMotion(setup.motion, MotionTime(c, world_.time()));
+}
+
+std::vector<SimulationEvent> Simulation::TakeEvents() { return std::exchange(events_, {}); }
+
+}  // namespace tandem::control
