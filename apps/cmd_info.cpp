@@ -3,8 +3,10 @@
 
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.h"
+#include "tandem/anim/body_model.h"
 #include "tandem/anim/kinematics.h"
 #include "tandem/io/bvh.h"
 
@@ -28,6 +30,10 @@ int RunInfo(const InfoArgs& args) {
   const io::BvhInfo& info = clip->info;
   const anim::Bounds bounds = anim::MotionBounds(m);
   const double height = info.rest_height_file_units * info.scale;
+  // the floor is measured with the body model's feet; rigs it cannot map have no floor estimate
+  const auto body =
+      anim::BuildBodyModel(m.skeleton, anim::ForwardKinematics(m.skeleton, m.frame(0)));
+  const double floor = body ? anim::EstimateFloorHeight(*body, m) : 0.0;
 
   if (args.json) {
     nlohmann::json j;
@@ -48,6 +54,8 @@ int RunInfo(const InfoArgs& args) {
     j["standing_height_m"] = height;
     j["bounds_min_m"] = Vec(bounds.min);
     j["bounds_max_m"] = Vec(bounds.max);
+    j["floor_height_m"] = body ? nlohmann::json(floor) : nlohmann::json(nullptr);
+    j["body_model"] = body ? nlohmann::json(body->num_bodies()) : nlohmann::json(body.error().why);
     j["warnings"] = info.warnings;
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
@@ -68,6 +76,13 @@ int RunInfo(const InfoArgs& args) {
   std::printf("  standing height %.3f m\n", height);
   std::printf("  bounds (Z up)   x %.3f..%.3f  y %.3f..%.3f  z %.3f..%.3f m\n", bounds.min.x(),
               bounds.max.x(), bounds.min.y(), bounds.max.y(), bounds.min.z(), bounds.max.z());
+  if (body) {
+    std::printf("  floor           %.3f m (lowest foot contact; simulation shifts it to 0)\n",
+                floor);
+    std::printf("  body model      %d bodies\n", body->num_bodies());
+  } else {
+    std::printf("  body model      none: %s\n", body.error().why.c_str());
+  }
   for (const std::string& w : info.warnings) std::printf("  warning         %s\n", w.c_str());
   return 0;
 }

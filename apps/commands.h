@@ -13,6 +13,10 @@ using CommandRunner = std::function<int()>;
 CommandRunner AddInfoCommand(CLI::App& app);
 // Adds `tandem convert` and returns what runs it.
 CommandRunner AddConvertCommand(CLI::App& app);
+// Adds `tandem model export` and returns what runs it.
+CommandRunner AddModelCommand(CLI::App& app);
+// Adds `tandem run` and returns what runs it.
+CommandRunner AddRunCommand(CLI::App& app);
 
 // Prints "tandem: <message>" on stderr and returns exit code 1.
 int Fail(const std::string& message);

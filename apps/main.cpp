@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   auto add = [&](CommandRunner runner) { runners[app.get_subcommands({}).back()] = runner; };
   add(AddInfoCommand(app));
   add(AddConvertCommand(app));
+  add(AddModelCommand(app));
+  add(AddRunCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,296 @@
+// tandem run SCENE.toml -o OUTDIR [--motion CLIP.bvh] [--duration S] [--json]
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "character.h"
+#include "commands.h"
+#include "tandem/control/simulation.h"
+#include "tandem/io/bvh.h"
+#include "tandem/io/file.h"
+#include "tandem/io/gltf.h"
+#include "tandem/io/scene.h"
+
+namespace tandem::apps {
+namespace {
+
+struct RunArgs {
+  std::string scene;
+  std::string output;
+  std::string motion;  // replaces the first character's motion
+  double duration = 0;
+  bool json = false;
+  bool quiet = false;
+};
+
+physics::Shape ShapeOf(const std::string& s) {
+  return s == "box"       ? physics::Shape::kBox
+         : s == "capsule" ? physics::Shape::kCapsule
+                          : physics::Shape::kSphere;
+}
+
+// The KD parameters a scene asks for.
+control::KdParams KdFromScene(const io::SceneKd& s, const anim::BodyModel& body) {
+  control::KdParams kd;
+  kd.fixed_y = s.y;
+  kd.support.alpha = s.alpha;
+  kd.support.airborne = s.airborne == "from_root" ? control::AirborneRule::kFromRoot
+                                                  : control::AirborneRule::kPureDynamic;
+  kd.k_p = s.kp;
+  kd.d_p = s.dp;
+  kd.max_force = s.max_force;
+  kd.saturation_s = s.saturation_s;
+  const auto form =
+      s.saturation == "paper" ? control::SaturationForm::kPaper : control::SaturationForm::kBounded;
+  const auto damping = s.damping == "absolute" ? control::DampingMode::kAbsoluteVelocity
+                                               : control::DampingMode::kVelocityError;
+  kd.servo.form = form;
+  kd.servo.damping = damping;
+  kd.tracker.form = form;
+  kd.tracker.damping = damping;
+  if (s.kq) kd.tracker.k_q = *s.kq;
+  if (s.dq) kd.tracker.d_q = *s.dq;
+  kd.tracker_kind =
+      s.tracker == "stable_pd" ? control::TrackerKind::kStablePd : control::TrackerKind::kPd;
+  kd.strength_scale = s.strength_scale;
+  if (!s.y_overrides.empty()) {
+    kd.y_overrides.assign(body.num_bodies(), std::numeric_limits<double>::quiet_NaN());
+    for (const auto& [segment, y] : s.y_overrides) {
+      const auto seg = anim::SegmentFromName(segment);
+      if (!seg) continue;  // the scene parser already refused unknown names
+      const int b = body.segment_to_body[static_cast<int>(*seg)];
+      if (b >= 0) kd.y_overrides[b] = y;
+    }
+  }
+  return kd;
+}
+
+struct Recorded {
+  anim::Motion simulated;  // on the character's own skeleton
+  double file_scale = 1;   // [m per BVH unit] of the source, for the written BVH
+  double error_sum = 0;    // of per-step mean errors, for the mean over time
+  double error_max = 0;
+  long steps = 0;
+  int divergences = 0;
+  int falls = 0;
+};
+
+int RunScene(const RunArgs& args) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto scene = io::ReadScene(args.scene);
+  if (!scene) return Fail(scene.error().message());
+  if (!args.motion.empty()) scene->characters[0].motion = std::filesystem::absolute(args.motion);
+  if (args.duration > 0) scene->duration = args.duration;
+
+  // characters: capture, body model, placement in the world
+  control::SimulationSpec spec{.timestep = scene->timestep,
+                               .gravity = scene->gravity,
+                               .ground_friction = scene->ground_friction};
+  std::vector<Recorded> recorded;
+  for (const io::SceneCharacter& c : scene->characters) {
+    CharacterArgs ca{.mass = c.mass, .scale = c.scale.value_or(0)};
+    if (c.mapping) ca.mapping = c.mapping->string();
+    auto loaded = LoadCharacter(c.motion.string(), ca);
+    if (!loaded) return Fail(loaded.error().message());
+    control::CharacterSetup setup{
+        .name = c.name,
+        .motion = control::PlaceMotion(loaded->motion, loaded->body, c.yaw, c.offset),
+        .body = loaded->body,
+        .start = c.start,
+        .loop = c.loop,
+        .controller =
+            c.controller == io::SceneController::kKinematic ? control::ControllerKind::kKinematic
+            : c.controller == io::SceneController::kRagdoll ? control::ControllerKind::kRagdoll
+                                                            : control::ControllerKind::kKd};
+    setup.kd = KdFromScene(c.kd, setup.body);
+    Recorded r;
+    r.simulated.skeleton = loaded->motion.skeleton;
+    r.simulated.frame_rate = scene->output_rate;
+    r.file_scale = loaded->file_scale;
+    recorded.push_back(std::move(r));
+    spec.characters.push_back(std::move(setup));
+  }
+  // objects and their launches; aimed ones are resolved by the simulation when due
+  for (std::size_t o = 0; o < scene->objects.size(); ++o) {
+    const io::SceneObject& so = scene->objects[o];
+    physics::ObjectSpec os{.name = so.name,
+                           .shape = ShapeOf(so.shape),
+                           .mass = so.mass,
+                           .dynamic = so.dynamic,
+                           .pose = Transform{RotationVectorToQuat(so.rotation), so.position},
+                           .velocity = so.velocity,
+                           .friction = std::max(so.friction, 1e-6)};
+    os.size = so.shape == "box"       ? so.half_extents
+              : so.shape == "capsule" ? Vec3(so.radius, so.half_length, 0)
+                                      : Vec3(so.radius, 0, 0);
+    for (const io::SceneLaunch& l : so.launches) {
+      if (l.target) {
+        const auto colon = l.target->find(':');
+        const std::string who = l.target->substr(0, colon);
+        control::AimedLaunch a{
+            .object = static_cast<int>(o), .time = l.time, .from = l.from, .speed = l.speed};
+        for (std::size_t c = 0; c < scene->characters.size(); ++c) {
+          if (scene->characters[c].name == who) a.character = static_cast<int>(c);
+        }
+        if (auto seg = anim::SegmentFromName(l.target->substr(colon + 1))) a.segment = *seg;
+        spec.aimed_launches.push_back(a);
+      } else {
+        os.launches.push_back({l.time, *l.position, *l.velocity});
+      }
+    }
+    spec.objects.push_back(std::move(os));
+  }
+
+  auto sim = control::Simulation::Create(std::move(spec));
+  if (!sim) return Fail(sim.error().message());
+
+  std::error_code ec;
+  std::filesystem::create_directories(args.output, ec);
+  if (ec)
+    return Fail(fmt::format("{}: cannot create the output folder: {}", args.output, ec.message()));
+
+  // metrics.csv header
+  std::string csv = "time_s";
+  for (int c = 0; c < sim->num_characters(); ++c) {
+    const std::string& n = sim->spec().characters[c].name;
+    csv += fmt::format(
+        ",{0}.tracking_error_mean_m,{0}.tracking_error_max_m,{0}.root_height_m,"
+        "{0}.contacts,{0}.kinetic_energy_j",
+        n);
+    for (const anim::Body& b : sim->spec().characters[c].body.bodies) {
+      csv += fmt::format(",{}.y.{}", n, b.name);
+    }
+  }
+  csv += "\n";
+  std::string events_jsonl;
+  auto record_events = [&] {
+    for (const control::SimulationEvent& e : sim->TakeEvents()) {
+      nlohmann::json j{
+          {"time_s", e.time}, {"kind", e.kind}, {"who", e.character}, {"detail", e.detail}};
+      events_jsonl += j.dump() + "\n";
+      for (int c = 0; c < sim->num_characters(); ++c) {
+        if (sim->spec().characters[c].name != e.character) continue;
+        recorded[c].divergences += e.kind == "divergence";
+        recorded[c].falls += e.kind == "fall";
+      }
+    }
+  };
+  auto record_frame = [&] {
+    csv += fmt::format("{:.4f}", sim->time());
+    for (int c = 0; c < sim->num_characters(); ++c) {
+      const control::CharacterMetrics& m = sim->metrics(c);
+      csv += fmt::format(",{:.5f},{:.5f},{:.4f},{},{:.3f}", m.tracking_error_mean,
+                         m.tracking_error_max, m.root_height, m.contacts, m.kinetic_energy);
+      for (double y : m.y) csv += fmt::format(",{:.4f}", y);
+      recorded[c].simulated.AppendFrame(sim->SimulatedPose(c));
+    }
+    csv += "\n";
+  };
+
+  const long steps = std::lround(scene->duration / scene->timestep);
+  const double frame_interval = 1.0 / scene->output_rate;
+  double next_frame = 0;
+  const bool progress = !args.quiet && !args.json && ::isatty(STDERR_FILENO);
+  int last_percent = -1;
+  record_events();
+  record_frame();
+  next_frame += frame_interval;
+  for (long i = 0; i < steps; ++i) {
+    sim->Step();
+    record_events();
+    for (int c = 0; c < sim->num_characters(); ++c) {
+      const control::CharacterMetrics& m = sim->metrics(c);
+      recorded[c].error_sum += m.tracking_error_mean;
+      recorded[c].error_max = std::max(recorded[c].error_max, m.tracking_error_max);
+      ++recorded[c].steps;
+    }
+    if (sim->time() + 0.5 * scene->timestep >= next_frame) {
+      record_frame();
+      next_frame += frame_interval;
+    }
+    const int percent = static_cast<int>(100 * (i + 1) / steps);
+    if (progress && percent != last_percent) {
+      std::fprintf(stderr, "\rsimulating %s: %3d%% (%.2f of %.2f s)", args.scene.c_str(), percent,
+                   sim->time(), scene->duration);
+      last_percent = percent;
+    }
+  }
+  if (progress) std::fprintf(stderr, "\n");
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+
+  // outputs, each written atomically
+  const std::filesystem::path out(args.output);
+  nlohmann::json characters = nlohmann::json::array();
+  for (int c = 0; c < sim->num_characters(); ++c) {
+    const std::string& name = sim->spec().characters[c].name;
+    const Recorded& r = recorded[c];
+    if (auto st = io::WriteBvh(r.simulated, out / (name + ".bvh"),
+                               io::BvhWriteOptions{.scale = r.file_scale});
+        !st) {
+      return Fail(st.error().message());
+    }
+    if (auto st = io::WriteGlb(r.simulated, out / (name + ".glb")); !st) {
+      return Fail(st.error().message());
+    }
+    characters.push_back({{"name", name},
+                          {"tracking_error_mean_m", r.steps ? r.error_sum / r.steps : 0.0},
+                          {"tracking_error_max_m", r.error_max},
+                          {"fell", sim->metrics(c).has_fallen},
+                          {"falls", r.falls},
+                          {"divergences", r.divergences},
+                          {"bvh", (out / (name + ".bvh")).string()},
+                          {"glb", (out / (name + ".glb")).string()}});
+  }
+  nlohmann::json summary{{"scene", args.scene},
+                         {"sim_time_s", sim->time()},
+                         {"wall_time_s", wall},
+                         {"realtime_factor", wall > 0 ? sim->time() / wall : 0.0},
+                         {"steps", steps},
+                         {"timestep_s", scene->timestep},
+                         {"characters", characters},
+                         {"metrics", (out / "metrics.csv").string()},
+                         {"events", (out / "events.jsonl").string()}};
+  for (const auto& [file, text] : {std::pair{"metrics.csv", csv},
+                                   {"events.jsonl", events_jsonl},
+                                   {"summary.json", summary.dump(2) + "\n"}}) {
+    if (auto st = io::WriteFileAtomic(out / file, text); !st) return Fail(st.error().message());
+  }
+  if (args.json) {
+    std::printf("%s\n", summary.dump(2).c_str());
+  } else {
+    for (const auto& c : characters) {
+      std::printf("%s: tracking error mean %.1f cm, max %.1f cm, %s, %d divergences\n",
+                  c["name"].get<std::string>().c_str(),
+                  100 * c["tracking_error_mean_m"].get<double>(),
+                  100 * c["tracking_error_max_m"].get<double>(),
+                  c["fell"].get<bool>() ? "fell" : "did not fall", c["divergences"].get<int>());
+    }
+    std::printf("simulated %.2f s in %.2f s (%.1fx real time); outputs in %s\n", sim->time(), wall,
+                wall > 0 ? sim->time() / wall : 0.0, args.output.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+CommandRunner AddRunCommand(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand("run", "Simulate a scene offline and write its outputs");
+  cmd->add_option("scene", args->scene, "Scene file (TOML, docs/scene-format.md)")->required();
+  cmd->add_option("-o,--output", args->output, "Output folder")->required();
+  cmd->add_option("--motion", args->motion, "BVH replacing the first character's motion");
+  cmd->add_option("--duration", args->duration, "Simulated seconds (overrides the scene)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--json", args->json, "Print the summary as JSON (keys in docs/cli.md)");
+  cmd->add_flag("--quiet", args->quiet, "No progress line");
+  return [args] { return RunScene(*args); };
+}
+
+}  // namespace tandem::apps
