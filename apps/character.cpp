@@ -1,6 +1,7 @@
 #include "character.h"
 
 #include "tandem/anim/kinematics.h"
+#include "tandem/anim/sampling.h"
 #include "tandem/io/body_mapping.h"
 #include "tandem/io/bvh.h"
 
@@ -24,15 +25,21 @@ Result<LoadedCharacter> LoadCharacter(const std::string& bvh, const CharacterArg
     if (!mapping) return mapping.error();
     options.overrides = *mapping;
   }
-  const auto reference = anim::ForwardKinematics(clip->motion.skeleton, clip->motion.frame(0));
-  auto body = anim::BuildBodyModel(clip->motion.skeleton, reference, options);
+  // a pasted-on T-pose in front of the capture would teleport the character in its first step
+  const int leading = anim::LeadingPoseFrames(clip->motion);
+  if (leading > 0) {
+    clip->motion = anim::ExtractRange(clip->motion, leading / clip->motion.frame_rate,
+                                      clip->motion.duration());
+  }
+  auto body = anim::BuildBodyModel(clip->motion, options);
   if (!body) {
     Error e = body.error();
     e.where = bvh;
     return e;
   }
   const double floor = anim::EstimateFloorHeight(*body, clip->motion);
-  return LoadedCharacter{std::move(clip->motion), std::move(*body), floor, clip->info.scale};
+  return LoadedCharacter{std::move(clip->motion), std::move(*body), floor, clip->info.scale,
+                         leading};
 }
 
 }  // namespace tandem::apps

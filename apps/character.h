@@ -23,6 +23,7 @@ struct LoadedCharacter {
   anim::BodyModel body;
   double floor_height = 0;  // [m] EstimateFloorHeight
   double file_scale = 1;    // [m per BVH unit] of the file, to write results in its unit
+  int skipped_frames = 0;   // leading pasted-on pose frames dropped (LeadingPoseFrames)
 };
 
 // Reads the BVH and builds its body model (reference pose: the first frame).

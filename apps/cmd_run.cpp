@@ -166,6 +166,9 @@ int RunScene(const RunArgs& args) {
     for (const anim::Body& b : sim->spec().characters[c].body.bodies) {
       csv += fmt::format(",{}.y.{}", n, b.name);
     }
+    for (const anim::Body& b : sim->spec().characters[c].body.bodies) {
+      csv += fmt::format(",{}.error_m.{}", n, b.name);
+    }
   }
   csv += "\n";
   std::string events_jsonl;
@@ -188,6 +191,7 @@ int RunScene(const RunArgs& args) {
       csv += fmt::format(",{:.5f},{:.5f},{:.4f},{},{:.3f}", m.tracking_error_mean,
                          m.tracking_error_max, m.root_height, m.contacts, m.kinetic_energy);
       for (double y : m.y) csv += fmt::format(",{:.4f}", y);
+      for (double e : m.body_errors) csv += fmt::format(",{:.5f}", e);
       recorded[c].simulated.AppendFrame(sim->SimulatedPose(c));
     }
     csv += "\n";

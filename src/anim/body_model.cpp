@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -372,19 +373,25 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
     }
   }
 
-  // geometry from the rest pose (bodies' frames are the joints' frames; at rest every joint frame
-  // is the world frame, so rest positions give offsets in body frames directly)
-  const std::vector<Vec3> rest = RestPositions(sk);
-  auto rest_of = [&](Segment s) { return rest[keys->joint[static_cast<int>(s)]]; };
+  // geometry from the reference pose, in each body's frame (the frame of its joint), so merged
+  // joints count as they stand there and joint ranges are measured from a standing pose, not from
+  // a rest pose that may lie down or hold its bones along one axis (Bandai Namco's rigs do)
+  auto world_of = [&](Segment s) {
+    return reference_w[keys->joint[static_cast<int>(s)]].translation;
+  };
   auto has = [&](Segment s) { return keys->joint[static_cast<int>(s)] >= 0; };
+  auto local = [&](const Body& body, const Vec3& p_w) {
+    const Transform& frame = reference_w[body.joint];
+    return Vec3(frame.rotation.conjugate() * (p_w - frame.translation));
+  };
   // the farthest point (joint or end site) a body carries, from its origin
   auto farthest = [&](const Body& body) {
     Vec3 best = Vec3::Zero();
     for (int j : body.merged_joints) {
-      std::vector<Vec3> points = {rest[j]};
-      if (sk.end_sites[j]) points.push_back(rest[j] + *sk.end_sites[j]);
+      std::vector<Vec3> points = {reference_w[j].translation};
+      if (sk.end_sites[j]) points.push_back(reference_w[j].Apply(*sk.end_sites[j]));
       for (const Vec3& p : points) {
-        const Vec3 d = p - rest[body.joint];
+        const Vec3 d = local(body, p);
         if (d.norm() > best.norm()) best = d;
       }
     }
@@ -398,49 +405,53 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
       body.kind = BodyJointKind::kBall;
     }
     body.range = traits.range;
+    body.hinge_min = -0.35;  // from the reference pose, which may be a little flexed
     body.strength = traits.strength * options.total_mass / 70.0;
     body.mass = traits.mass_fraction * options.total_mass;
     if (body.parent >= 0) {
-      body.position_in_parent = rest[body.joint] - rest[model.bodies[body.parent].joint];
+      const Transform& parent = reference_w[model.bodies[body.parent].joint];
+      const Transform& self = reference_w[body.joint];
+      body.position_in_parent =
+          parent.rotation.conjugate() * (self.translation - parent.translation);
+      body.rotation_in_parent = (parent.rotation.conjugate() * self.rotation).normalized();
     }
-    const Vec3 origin = rest[body.joint];
     Vec3 from = Vec3::Zero();
     Vec3 to;
     switch (body.segment) {
       case Segment::kPelvis:
         // across the hips, where the pelvis is widest
-        from = rest_of(Segment::kThighLeft) - origin;
-        to = rest_of(Segment::kThighRight) - origin;
+        from = local(body, world_of(Segment::kThighLeft));
+        to = local(body, world_of(Segment::kThighRight));
         break;
       case Segment::kAbdomen:
-        to = rest_of(Segment::kThorax) - origin;
+        to = local(body, world_of(Segment::kThorax));
         break;
       case Segment::kThorax:
-        to = rest_of(Segment::kHead) - origin;
+        to = local(body, world_of(Segment::kHead));
         break;
       case Segment::kUpperArmLeft:
-        to = rest_of(Segment::kForearmLeft) - origin;
+        to = local(body, world_of(Segment::kForearmLeft));
         break;
       case Segment::kUpperArmRight:
-        to = rest_of(Segment::kForearmRight) - origin;
+        to = local(body, world_of(Segment::kForearmRight));
         break;
       case Segment::kForearmLeft:
-        to = rest_of(Segment::kHandLeft) - origin;
+        to = local(body, world_of(Segment::kHandLeft));
         break;
       case Segment::kForearmRight:
-        to = rest_of(Segment::kHandRight) - origin;
+        to = local(body, world_of(Segment::kHandRight));
         break;
       case Segment::kThighLeft:
-        to = rest_of(Segment::kShankLeft) - origin;
+        to = local(body, world_of(Segment::kShankLeft));
         break;
       case Segment::kThighRight:
-        to = rest_of(Segment::kShankRight) - origin;
+        to = local(body, world_of(Segment::kShankRight));
         break;
       case Segment::kShankLeft:
-        to = rest_of(Segment::kFootLeft) - origin;
+        to = local(body, world_of(Segment::kFootLeft));
         break;
       case Segment::kShankRight:
-        to = rest_of(Segment::kFootRight) - origin;
+        to = local(body, world_of(Segment::kFootRight));
         break;
       default:
         to = farthest(body);
@@ -460,6 +471,33 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
     body.capsule_to = from + axis;
     body.radius = radius;
     body.com = 0.5 * (body.capsule_from + body.capsule_to);
+    if (body.segment == Segment::kFootLeft || body.segment == Segment::kFootRight) {
+      // the sole: from a heel behind the ankle to the toe tip, at the toe tip's height, as wide
+      // as a third of the foot's length, up to just below the ankle
+      const Transform& frame = reference_w[body.joint];
+      const Vec3 ankle = frame.translation;
+      const Vec3 toe = frame.Apply(to);
+      Vec3 forward(toe.x() - ankle.x(), toe.y() - ankle.y(), 0);
+      const double reach = forward.norm();
+      if (reach > 0.03) {
+        forward /= reach;
+        const double sole = toe.z() - 0.015;
+        const double height = std::max(0.03, ankle.z() - 0.02 - sole);
+        const double heel = 0.3 * reach;
+        Mat3 axes;
+        axes.col(0) = forward;
+        axes.col(2) = Vec3::UnitZ();
+        axes.col(1) = axes.col(2).cross(axes.col(0));
+        const Vec3 center_w =
+            Vec3(ankle.x(), ankle.y(), sole + 0.5 * height) + forward * (0.5 * (reach - heel));
+        body.box = true;
+        body.box_center = frame.rotation.conjugate() * (center_w - ankle);
+        body.box_rotation = (frame.rotation.conjugate() * Quat(axes)).normalized();
+        body.box_half_extents =
+            Vec3(0.5 * (reach + heel), std::max(0.03, 0.17 * (reach + heel)), 0.5 * height);
+        body.com = body.box_center;
+      }
+    }
     mass_left += body.mass;
   }
   // a rig without a separate abdomen gives its mass to the thorax
@@ -501,6 +539,85 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
   return model;
 }
 
+Result<BodyModel> BuildBodyModel(const Motion& motion, const BodyModelOptions& options) {
+  if (motion.num_frames < 1) return MappingError("the motion has no frames");
+  const std::vector<Transform> reference = ForwardKinematics(motion.skeleton, motion.frame(0));
+  auto model = BuildBodyModel(motion.skeleton, reference, options);
+  if (!model) return model;
+  // hinge axes: the principal direction of the joint's rotation vectors over the clip (not
+  // centred: rest is the zero angle), signed so that the clip's mean angle is positive
+  const int step = std::max(1, motion.num_frames / 400);
+  std::vector<Transform> world(motion.num_joints());
+  for (Body& body : model->bodies) {
+    if (body.kind == BodyJointKind::kBall) {
+      // a ball joint's cone holds every angle the clip reaches (rigs differ in what their
+      // reference pose calls zero, so the anatomical default alone can cut a capture short)
+      for (int f = 0; f < motion.num_frames; f += step) {
+        ForwardKinematics(motion.skeleton, motion.translation_frames()[f],
+                          motion.rotation_frames()[f], world);
+        const Quat relative = body.rotation_in_parent.conjugate() *
+                              world[model->bodies[body.parent].joint].rotation.conjugate() *
+                              world[body.joint].rotation;
+        body.range =
+            std::min(kPi, std::max(body.range, QuatToRotationVector(relative).norm() + 0.1));
+      }
+      continue;
+    }
+    if (body.kind != BodyJointKind::kHinge) continue;
+    Mat3 scatter = Mat3::Zero();
+    std::vector<Vec3> samples;
+    for (int f = 0; f < motion.num_frames; f += step) {
+      ForwardKinematics(motion.skeleton, motion.translation_frames()[f],
+                        motion.rotation_frames()[f], world);
+      // the joint's rotation away from the reference pose, where its angle is zero
+      const Quat relative = body.rotation_in_parent.conjugate() *
+                            world[model->bodies[body.parent].joint].rotation.conjugate() *
+                            world[body.joint].rotation;
+      const Vec3 v = QuatToRotationVector(relative);
+      scatter += v * v.transpose();
+      samples.push_back(v);
+    }
+    Eigen::SelfAdjointEigenSolver<Mat3> eigen(scatter);
+    const Vec3 axis = eigen.eigenvectors().col(2);
+    // a joint that hardly moves keeps the geometric axis
+    if (!(eigen.eigenvalues()(2) > 1e-4 * static_cast<double>(samples.size()))) continue;
+    double mean = 0;
+    for (const Vec3& v : samples) mean += v.dot(axis);
+    body.hinge_axis = mean >= 0 ? axis : Vec3(-axis);
+    // the angle at which the limb is straight (this body's capsule continues its parent's
+    // bone) is the anatomical zero: flexion runs from there, so the range does not depend on
+    // how bent the reference pose happens to be (a fighting stance, a crouch)
+    const Body& parent = model->bodies[body.parent];
+    const Vec3 bone_in_parent = body.position_in_parent.normalized();
+    const Vec3 wanted = body.rotation_in_parent.conjugate() * bone_in_parent;  // in child frame
+    const Vec3 along = (body.capsule_to - body.capsule_from).normalized();
+    const Vec3 a = body.hinge_axis;
+    const Vec3 d_perp = along - along.dot(a) * a;
+    const Vec3 w_perp = wanted - wanted.dot(a) * a;
+    double straight = 0;
+    if (d_perp.norm() > 1e-6 && w_perp.norm() > 1e-6 && parent.kind != BodyJointKind::kFree) {
+      // R(a, straight) d = wanted, within the plane the hinge turns in
+      straight = std::atan2(d_perp.cross(w_perp).dot(a), d_perp.dot(w_perp));
+    }
+    // flexion is the side of straight the clip spends its time on
+    double mean_angle = 0;
+    for (const Vec3& v : samples) mean_angle += v.dot(a) / static_cast<double>(samples.size());
+    if (mean_angle < straight) {
+      body.hinge_axis = -body.hinge_axis;
+      straight = -straight;
+    }
+    double lo = straight - 0.15;
+    double hi = straight + body.range;
+    for (const Vec3& v : samples) {
+      lo = std::min(lo, v.dot(body.hinge_axis) - 0.05);
+      hi = std::max(hi, v.dot(body.hinge_axis) + 0.05);
+    }
+    body.hinge_min = lo;
+    body.range = hi;
+  }
+  return model;
+}
+
 std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Transform> joints_w) {
   std::vector<Transform> out(model.bodies.size());
   for (std::size_t b = 0; b < model.bodies.size(); ++b) out[b] = joints_w[model.bodies[b].joint];
@@ -521,6 +638,23 @@ Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w) {
 
 namespace tandem::anim {
 
+double LowestPoint(const Body& body, const Transform& frame_w) {
+  double z = std::numeric_limits<double>::infinity();
+  if (body.box) {
+    const Quat r = frame_w.rotation * body.box_rotation;
+    const Vec3 c = frame_w.Apply(body.box_center);
+    for (int i = 0; i < 8; ++i) {
+      const Vec3 corner(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1);
+      z = std::min(z, (c + r * corner.cwiseProduct(body.box_half_extents)).z());
+    }
+    return z;
+  }
+  for (const Vec3& p : {body.capsule_from, body.capsule_to}) {
+    z = std::min(z, frame_w.Apply(p).z() - body.radius);
+  }
+  return z;
+}
+
 double EstimateFloorHeight(const BodyModel& model, const Motion& motion) {
   if (motion.num_frames == 0) return 0;
   std::vector<double> lowest(motion.num_frames);
@@ -529,19 +663,20 @@ double EstimateFloorHeight(const BodyModel& model, const Motion& motion) {
   const auto r = motion.rotation_frames();
   for (int f = 0; f < motion.num_frames; ++f) {
     ForwardKinematics(motion.skeleton, t[f], r[f], world);
-    double z = std::numeric_limits<double>::infinity();
-    for (Segment s : {Segment::kFootLeft, Segment::kFootRight}) {
-      const Body& foot = model.body(s);
-      const Transform& w = world[foot.joint];
-      for (const Vec3& p : {foot.capsule_from, foot.capsule_to}) {
-        z = std::min(z, w.Apply(p).z() - foot.radius);
-      }
-    }
-    lowest[f] = z;
+    lowest[f] = std::min(
+        LowestPoint(model.body(Segment::kFootLeft), world[model.body(Segment::kFootLeft).joint]),
+        LowestPoint(model.body(Segment::kFootRight), world[model.body(Segment::kFootRight).joint]));
   }
-  const std::size_t k = lowest.size() / 20;
-  std::nth_element(lowest.begin(), lowest.begin() + k, lowest.end());
-  return lowest[k];
+  // the lowest the feet ever go, after a 3-frame median so that a single glitched frame does not
+  // decide: then no target frame puts a foot into the ground, which the contact would answer
+  // with a kick
+  double floor = std::numeric_limits<double>::infinity();
+  for (std::size_t f = 0; f < lowest.size(); ++f) {
+    double w[3] = {lowest[f > 0 ? f - 1 : f], lowest[f], lowest[f + 1 < lowest.size() ? f + 1 : f]};
+    std::sort(w, w + 3);
+    floor = std::min(floor, w[1]);
+  }
+  return floor;
 }
 
 }  // namespace tandem::anim
@@ -566,6 +701,37 @@ Pose PoseFromBodies(const BodyModel& model, const Skeleton& skeleton,
     }
   }
   return pose;
+}
+
+}  // namespace tandem::anim
+
+namespace tandem::anim {
+
+int LeadingPoseFrames(const Motion& motion) {
+  const int n = motion.num_frames;
+  if (n < 4) return 0;
+  // largest joint displacement [m] between consecutive frames
+  const std::size_t nj = motion.num_joints();
+  std::vector<Transform> a(nj), b(nj);
+  const auto t = motion.translation_frames();
+  const auto r = motion.rotation_frames();
+  const int horizon = std::min(n - 1, static_cast<int>(std::ceil(motion.frame_rate)) + 1);
+  std::vector<double> jump(horizon, 0.0);
+  ForwardKinematics(motion.skeleton, t[0], r[0], a);
+  for (int f = 0; f < horizon; ++f) {
+    ForwardKinematics(motion.skeleton, t[f + 1], r[f + 1], b);
+    for (std::size_t j = 0; j < nj; ++j) {
+      jump[f] = std::max(jump[f], (b[j].translation - a[j].translation).norm());
+    }
+    std::swap(a, b);
+  }
+  // a pasted pose: one jump over 5 cm and 10x the largest of the motion after it
+  const int max_leading = std::min(5, horizon - 2);
+  for (int f = max_leading - 1; f >= 0; --f) {
+    const double rest = *std::max_element(jump.begin() + f + 1, jump.end());
+    if (jump[f] > 0.05 && jump[f] > 10 * rest) return f + 1;
+  }
+  return 0;
 }
 
 }  // namespace tandem::anim

@@ -28,13 +28,26 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
       filter_(params.support.smoothing_time) {
   const int n = model.num_bodies();
   for (const anim::Body& body : model.bodies) {
-    CartesianServoParams servo =
-        CartesianServoParamsForBody(body.mass, TransverseInertia(body), params.servo);
+    CartesianServoParams servo;
+    if (params.gains == ServoGains::kPerBodyMass) {
+      servo = CartesianServoParamsForBody(body.mass, TransverseInertia(body), params.servo);
+    } else {
+      // one set of gains for every body, as the paper has it, strong enough to dominate
+      // gravity and contact at y = 1; damping is held below what an explicit force can damp
+      // in one step on a light body (d dt / m < 1/2, leaving room for the joint tracker's own
+      // damping on the same motion), which keeps hands and feet stable at 1 kHz
+      servo = params.uniform;
+      const double dt = params.timestep;
+      servo.d_p = std::min(servo.d_p, 0.5 * body.mass / dt);
+      servo.d_r = std::min(servo.d_r, 0.5 * TransverseInertia(body) / dt);
+      servo.k_r = std::min(servo.k_r, 0.25 * TransverseInertia(body) / (dt * dt));
+    }
     if (params.k_p) servo.k_p = *params.k_p;
     if (params.d_p) servo.d_p = *params.d_p;
     if (params.max_force) servo.max_force = *params.max_force;
     if (params.saturation_s) servo.s = *params.saturation_s;
     servo_.push_back(servo);
+    inertia_.push_back(TransverseInertia(body));
     const double strength = body.strength * params.strength_scale;
     strength_.push_back(strength);
     tracker_.push_back(ScaledForStrength(params.tracker, strength));
@@ -49,8 +62,17 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
   const anim::BodyModel& model = *model_;
   const int n = model.num_bodies();
 
-  // supports: bodies touching the ground or a fixed object
+  const physics::CharacterState state = world.GetCharacterState(c);
+  const physics::JointState joints = world.GetJointState(c);
+
+  // supports: bodies touching the ground or a fixed object, or within support_margin of the
+  // ground: a foot that bounces for a millisecond is still standing, and treating the whole
+  // body as airborne for that millisecond would drop every y to zero
   std::fill(supports_.get(), supports_.get() + n, false);
+  for (int b = 0; b < n; ++b) {
+    supports_[b] =
+        anim::LowestPoint(model.bodies[b], state.bodies.bodies_w[b]) < params_.support_margin;
+  }
   for (const physics::Contact& contact : contacts) {
     for (const auto& [self, other] : {std::pair{contact.a, contact.b}, {contact.b, contact.a}}) {
       if (self.kind == physics::ContactSide::Kind::kCharacter && self.index == c &&
@@ -74,8 +96,6 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
     }
   }
 
-  const physics::CharacterState state = world.GetCharacterState(c);
-  const physics::JointState joints = world.GetJointState(c);
   for (int b = 0; b < n; ++b) {
     const anim::Body& body = model.bodies[b];
     // servo at the centre of mass: the force then makes no torque about it
@@ -92,7 +112,11 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
                           state.bodies.angular_velocities_w[b].cross(s_com_offset),
                       state.bodies.angular_velocities_w[b]};
     if (y_[b] > 0) {
-      const Wrench w = CartesianServo(servo_[b], wanted, current, y_[b]);
+      Wrench w = CartesianServo(servo_[b], wanted, current, y_[b]);
+      if (params_.feedforward && !target.com_accelerations_w.empty()) {
+        w.force_w += y_[b] * body.mass * (target.com_accelerations_w[b] - world.spec().gravity);
+        w.torque_w += y_[b] * inertia_[b] * target.angular_accelerations_w[b];
+      }
       world.ApplyBodyForce(c, b, w.force_w);
       world.ApplyBodyTorque(c, b, w.torque_w);
     }
@@ -106,9 +130,10 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
         (target.angular_velocities_w[b] - target.angular_velocities_w[body.parent]);
     if (body.kind == anim::BodyJointKind::kHinge) {
       const Vec3& axis = body.hinge_axis;
-      const double tau = HingeJointTorque(
-          tracker_[b], joints.hinge_angles[b], joints.velocities[b].dot(axis),
-          HingeAngle(target_relative, axis), target_velocity.dot(axis), strength_[b]);
+      const double tau =
+          HingeJointTorque(tracker_[b], joints.hinge_angles[b], joints.velocities[b].dot(axis),
+                           HingeAngle(body.rotation_in_parent.conjugate() * target_relative, axis),
+                           target_velocity.dot(axis), strength_[b]);
       world.ApplyJointTorque(c, b, axis * tau);
     } else {
       const Vec3 tau = BallJointTorque(tracker_[b], joints.rotations[b], joints.velocities[b],

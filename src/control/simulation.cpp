@@ -74,7 +74,9 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
     const CharacterSetup& setup = sim.spec_.characters[c];
     sim.controllers_.emplace_back();
     if (setup.controller == ControllerKind::kKd) {
-      sim.controllers_.back().emplace(setup.body, setup.kd);
+      KdParams kd = setup.kd;
+      kd.timestep = sim.spec_.timestep;
+      sim.controllers_.back().emplace(setup.body, kd);
     }
     sim.was_in_contact_.emplace_back(setup.body.num_bodies(), false);
     // start on the motion, moving as it moves
@@ -108,10 +110,25 @@ void Simulation::Step() {
     const int b = spec_.characters[a.character].body.segment_to_body[static_cast<int>(a.segment)];
     if (b < 0) continue;
     const Vec3 aim = s.com_positions_w[b];
-    const Vec3 start = aim + a.from;
-    const double flight = a.from.norm() / a.speed;
-    const Vec3 lead = s.bodies.linear_velocities_w[b] * flight;
-    const Vec3 velocity = (aim + lead - start) / flight - 0.5 * spec_.gravity * flight;
+    // `from` is in the character's frame: x forward, y to its left, z up
+    const anim::BodyModel& body = spec_.characters[a.character].body;
+    const auto at = [&](anim::Segment seg) {
+      return s.bodies.bodies_w[body.segment_to_body[static_cast<int>(seg)]].translation;
+    };
+    Vec3 left = at(anim::Segment::kThighLeft) - at(anim::Segment::kThighRight);
+    left.z() = 0;
+    left = left.norm() > 1e-6 ? Vec3(left.normalized()) : Vec3::UnitY();
+    const Vec3 forward = left.cross(Vec3::UnitZ());
+    const Vec3 start = aim + a.from.x() * forward + a.from.y() * left + a.from.z() * Vec3::UnitZ();
+    // a ballistic throw at the body where it will be, launched at `speed`: fixed-point on the
+    // flight time, since the lead and the gravity drop change the distance
+    double flight = (start - aim).norm() / a.speed;
+    Vec3 velocity = Vec3::Zero();
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 hit = aim + s.bodies.linear_velocities_w[b] * flight;
+      velocity = (hit - start) / flight - 0.5 * spec_.gravity * flight;
+      flight *= velocity.norm() / a.speed;
+    }
     world_.LaunchObject(a.object, start, velocity);
   }
 
@@ -144,8 +161,10 @@ void Simulation::Measure(int c, const std::vector<physics::Contact>& contacts) {
   const int n = body.num_bodies();
   double sum = 0;
   m.tracking_error_max = 0;
+  m.body_errors.resize(n);
   for (int b = 0; b < n; ++b) {
     const double e = (s.com_positions_w[b] - target.bodies_w[b].Apply(body.bodies[b].com)).norm();
+    m.body_errors[b] = e;
     sum += e;
     m.tracking_error_max = std::max(m.tracking_error_max, e);
   }

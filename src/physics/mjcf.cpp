@@ -18,16 +18,16 @@ std::string QuatText(const Quat& q) {
   return fmt::format("{} {} {} {}", Num(q.w()), Num(q.x()), Num(q.y()), Num(q.z()));
 }
 
-// [m] height that puts the lowest point of the rest pose's geometry on the ground.
+// [m] height that puts the lowest point of the reference pose's geometry on the ground.
 double RestLift(const anim::BodyModel& m) {
-  std::vector<Vec3> origin(m.bodies.size(), Vec3::Zero());
+  std::vector<Transform> frame(m.bodies.size());
   double lowest = 0;
   for (std::size_t b = 0; b < m.bodies.size(); ++b) {
     const anim::Body& body = m.bodies[b];
-    if (body.parent >= 0) origin[b] = origin[body.parent] + body.position_in_parent;
-    for (const Vec3& end : {body.capsule_from, body.capsule_to}) {
-      lowest = std::min(lowest, (origin[b] + end).z() - body.radius);
+    if (body.parent >= 0) {
+      frame[b] = frame[body.parent] * Transform{body.rotation_in_parent, body.position_in_parent};
     }
+    lowest = std::min(lowest, anim::LowestPoint(body, frame[b]));
   }
   return -lowest;
 }
@@ -39,7 +39,10 @@ void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth) {
   // the root starts lifted so the rest pose stands on the ground (states are set before
   // stepping anyway; this is what MuJoCo's viewer shows)
   const Vec3 pos = body.parent < 0 ? Vec3(0, 0, RestLift(c.body)) : body.position_in_parent;
-  out += fmt::format("{}<body name=\"{}\" pos=\"{}\">\n", indent, name, Vec(pos));
+  // the reference pose is every joint's zero, so ranges are measured from standing
+  const Quat quat = body.parent < 0 ? Quat::Identity() : body.rotation_in_parent;
+  out += fmt::format("{}<body name=\"{}\" pos=\"{}\" quat=\"{}\">\n", indent, name, Vec(pos),
+                     QuatText(quat));
   switch (body.kind) {
     case anim::BodyJointKind::kFree:
       out += fmt::format("{}  <freejoint name=\"{}\"/>\n", indent, name);
@@ -49,12 +52,16 @@ void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth) {
                          Num(body.range));
       break;
     case anim::BodyJointKind::kHinge:
-      // a little hyperextension, as real knees and elbows allow
       out += fmt::format("{}  <joint name=\"{}\" type=\"hinge\" axis=\"{}\" range=\"{} {}\"/>\n",
-                         indent, name, Vec(body.hinge_axis), Num(-0.1), Num(body.range));
+                         indent, name, Vec(body.hinge_axis), Num(body.hinge_min), Num(body.range));
       break;
   }
-  if ((body.capsule_to - body.capsule_from).norm() < 1e-6) {
+  if (body.box) {
+    out += fmt::format(
+        "{}  <geom name=\"{}\" type=\"box\" pos=\"{}\" quat=\"{}\" size=\"{}\" mass=\"{}\"/>\n",
+        indent, name, Vec(body.box_center), QuatText(body.box_rotation), Vec(body.box_half_extents),
+        Num(body.mass));
+  } else if ((body.capsule_to - body.capsule_from).norm() < 1e-6) {
     out +=
         fmt::format("{}  <geom name=\"{}\" type=\"sphere\" pos=\"{}\" size=\"{}\" mass=\"{}\"/>\n",
                     indent, name, Vec(body.capsule_from), Num(body.radius), Num(body.mass));
@@ -78,13 +85,24 @@ std::string CharacterBodiesXml(const CharacterSpec& c, int depth) {
   return out;
 }
 
-std::string CharacterDefaultsXml(const CharacterSpec& c) {
+// Collision bits (MuJoCo collides a pair if either's contype meets the other's conaffinity):
+// bit 0 is the world (ground, objects), which meets everything; character i owns bit
+// 1 + i % 30 and meets the world and every other character's bit, but not its own unless it
+// has self-collision. Characters 30 apart share a bit and do not collide with each other.
+constexpr unsigned kWorldBit = 1u;
+constexpr unsigned kAllBits = 0x7FFFFFFFu;
+unsigned CharacterBit(int index) { return 1u << (1 + index % 30); }
+
+std::string CharacterDefaultsXml(const CharacterSpec& c, int index) {
+  const unsigned own = CharacterBit(index);
+  const unsigned affinity = c.self_collision ? kAllBits : (kAllBits & ~own);
   return fmt::format(
       "    <default class=\"{0}\">\n"
       "      <joint damping=\"{1}\" armature=\"{2}\"/>\n"
-      "      <geom friction=\"{3} 0.005 0.0001\" rgba=\"0.55 0.6 0.7 1\"/>\n"
+      "      <geom friction=\"{3} 0.005 0.0001\" contype=\"{4}\" conaffinity=\"{5}\" "
+      "rgba=\"0.55 0.6 0.7 1\"/>\n"
       "    </default>\n",
-      c.name, Num(c.joint_damping), Num(c.joint_armature), Num(c.friction));
+      c.name, Num(c.joint_damping), Num(c.joint_armature), Num(c.friction), own, affinity);
 }
 
 std::string CharacterExcludesXml(const CharacterSpec& c) {
@@ -138,7 +156,10 @@ std::string WorldXml(const WorldSpec& spec) {
                      400 + 80 * bodies, 50000 + 20000 * bodies);
   out += "  <visual><headlight ambient=\"0.4 0.4 0.4\"/></visual>\n";
   out += "  <default>\n";
-  for (const CharacterSpec& c : spec.characters) out += CharacterDefaultsXml(c);
+  out += fmt::format("    <geom contype=\"{}\" conaffinity=\"{}\"/>\n", kWorldBit, kAllBits);
+  for (std::size_t i = 0; i < spec.characters.size(); ++i) {
+    out += CharacterDefaultsXml(spec.characters[i], static_cast<int>(i));
+  }
   out += "  </default>\n";
   out += "  <worldbody>\n";
   out += "    <light pos=\"0 0 6\" dir=\"0 0 -1\" directional=\"true\"/>\n";

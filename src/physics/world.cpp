@@ -166,7 +166,9 @@ struct World::Impl {
         continue;
       }
       const Transform& parent = s.bodies_w[body.parent];
-      const Quat relative = parent.rotation.conjugate() * pose.rotation;
+      // joint coordinates are measured from the body's reference rotation in its parent
+      const Quat relative =
+          body.rotation_in_parent.conjugate() * parent.rotation.conjugate() * pose.rotation;
       const Vec3 w_rel = pose.rotation.conjugate() *
                          (s.angular_velocities_w[b] - s.angular_velocities_w[body.parent]);
       if (body.kind == anim::BodyJointKind::kHinge) {
@@ -397,10 +399,10 @@ JointState World::GetJointState(int c) const {
     if (body.kind == anim::BodyJointKind::kHinge) {
       const double angle = d->qpos[ids.qpos[b]];
       js.hinge_angles[b] = angle;
-      js.rotations[b] = Quat(Eigen::AngleAxisd(angle, body.hinge_axis));
+      js.rotations[b] = body.rotation_in_parent * Quat(Eigen::AngleAxisd(angle, body.hinge_axis));
       js.velocities[b] = body.hinge_axis * d->qvel[ids.dof[b]];
     } else if (body.kind == anim::BodyJointKind::kBall) {
-      js.rotations[b] = ToQuat(d->qpos + ids.qpos[b]).normalized();
+      js.rotations[b] = (body.rotation_in_parent * ToQuat(d->qpos + ids.qpos[b])).normalized();
       js.velocities[b] = ToVec(d->qvel + ids.dof[b]);
     }
   }

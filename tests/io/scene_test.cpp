@@ -282,7 +282,7 @@ TEST(SceneTest, DefaultsWhenOmitted) {
   EXPECT_FALSE(c.kd.y.has_value());
   EXPECT_EQ(c.kd.alpha, 0.5);
   EXPECT_TRUE(c.kd.y_overrides.empty());
-  EXPECT_EQ(c.kd.airborne, "pure_dynamic");
+  EXPECT_EQ(c.kd.airborne, "from_root");
   EXPECT_FALSE(c.kd.kp || c.kd.dp || c.kd.max_force || c.kd.saturation_s || c.kd.kq || c.kd.dq);
   EXPECT_EQ(c.kd.saturation, "bounded");
   EXPECT_EQ(c.kd.damping, "velocity_error");

@@ -81,17 +81,29 @@ struct Body {
   int joint = -1;                  // skeleton joint whose frame is the body frame
   std::vector<int> merged_joints;  // skeleton joints carried rigidly by this body (incl. joint)
   BodyJointKind kind = BodyJointKind::kBall;
-  Vec3 position_in_parent = Vec3::Zero();  // [m] body origin in the parent body frame at rest
-  double mass = 0;                         // [kg]
+  // the body's frame in its parent's at the reference pose; joint angles are measured from it
+  Vec3 position_in_parent = Vec3::Zero();  // [m]
+  Quat rotation_in_parent = Quat::Identity();
+  double mass = 0;  // [kg]
   // capsule geometry in the body frame: axis from capsule_from to capsule_to, radius
   Vec3 capsule_from = Vec3::Zero();  // [m]
   Vec3 capsule_to = Vec3::Zero();    // [m]
   double radius = 0;                 // [m]
-  Vec3 com = Vec3::Zero();           // [m] centre of mass in the body frame (capsule centre)
-  Vec3 hinge_axis = Vec3::UnitX();   // unit, body frame; flexion is a positive angle
-  double range = 0;                  // [rad] see SegmentTraits
-  double strength = 0;               // [N m] torque limit, scaled with the total mass
+  // feet stand on a box (heel to toe, flat on the floor of the reference pose) instead of the
+  // capsule, whose round end would make a standing foot rock on its toe
+  bool box = false;
+  Vec3 box_center = Vec3::Zero();        // [m] body frame
+  Quat box_rotation = Quat::Identity();  // box axes in the body frame
+  Vec3 box_half_extents = Vec3::Zero();  // [m]
+  Vec3 com = Vec3::Zero();               // [m] centre of mass in the body frame (geometry centre)
+  Vec3 hinge_axis = Vec3::UnitX();       // unit, body frame; flexion is a positive angle
+  double range = 0;                      // [rad] ball: largest angle from the reference; hinge: max
+  double hinge_min = 0;                  // [rad] hinge: min angle (the reference pose is 0)
+  double strength = 0;                   // [N m] torque limit, scaled with the total mass
 };
+
+// [m] The lowest world height of a body's collision geometry when its frame is at `frame_w`.
+double LowestPoint(const Body& body, const Transform& frame_w);
 
 struct BodyModel {
   std::vector<Body> bodies;        // parents before children; bodies[0] is the pelvis
@@ -105,11 +117,17 @@ struct BodyModel {
 };
 
 // Builds the body model of a skeleton. `reference` is a pose of that skeleton standing upright
-// (the first frame of a capture is the usual choice): it decides which way is down for the feet
-// and which way the knees and elbows bend, which a rest pose need not show. Fails, naming what
+// (the first frame of a capture is the usual choice): the bodies' shapes, the zero of every
+// joint (so joint ranges are measured from standing) and the knees' and elbows' bending
+// direction come from it, which a rest pose need not show. Fails, naming what
 // is missing, if the skeleton has no recognisable two arms, two legs and a head.
 Result<BodyModel> BuildBodyModel(const Skeleton& skeleton, std::span<const Transform> reference_w,
                                  const BodyModelOptions& options = {});
+
+// Builds the body model of a capture: the first frame is the reference pose, and each hinge's
+// axis is fitted to the clip (the axis about which the knee's or elbow's rotation mostly turns,
+// flexion positive), so the hinge follows what the performer's joint actually did.
+Result<BodyModel> BuildBodyModel(const Motion& motion, const BodyModelOptions& options = {});
 
 // World transform of every body: the world transform of its joint. `joints_w` is (njoints).
 std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Transform> joints_w);
@@ -121,10 +139,10 @@ Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w);
 
 namespace tandem::anim {
 
-// [m] Height of the floor a capture was recorded on, in the motion's coordinates: the 5th
-// percentile over frames of the lowest point of the two feet's geometry (capsule surface), so
-// airborne frames and the odd glitch below the floor do not count. Subtract it from the root
-// height and the simulated feet start on the ground, not in it or above it.
+// [m] Height of the floor a capture was recorded on, in the motion's coordinates: the lowest the
+// two feet's geometry (capsule surface) ever goes, after a 3-frame median filter so that a single
+// glitched frame does not count. Subtract it from the root height and the simulated feet start on
+// the ground and never have to go into it.
 double EstimateFloorHeight(const BodyModel& model, const Motion& motion);
 
 }  // namespace tandem::anim
@@ -137,5 +155,14 @@ namespace tandem::anim {
 // (typically the target pose at the same time, so fingers and toes keep the capture's motion).
 Pose PoseFromBodies(const BodyModel& model, const Skeleton& skeleton,
                     std::span<const Transform> bodies_w, const Pose& reference);
+
+}  // namespace tandem::anim
+
+namespace tandem::anim {
+
+// How many frames at the start of a capture are a pose pasted in front of it (a T-pose or rest
+// pose that many conversions prepend) rather than part of the motion: frames followed by a jump
+// of some joint far larger than any in the next second of motion. 0 for a clean capture.
+int LeadingPoseFrames(const Motion& motion);
 
 }  // namespace tandem::anim

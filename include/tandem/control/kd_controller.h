@@ -24,15 +24,43 @@ namespace tandem::control {
 
 enum class TrackerKind { kPd, kStablePd };
 
+// How the Cartesian servo's gains are chosen per body.
+enum class ServoGains {
+  kUniform,      // the same gains on every body (the paper's f_K): a supporting foot at y = 1
+                 // holds a whole body, which mass-scaled gains cannot
+  kPerBodyMass,  // gains for the same response on every body (ServoTuning), for playback-like
+                 // tracking where y is high everywhere
+};
+
 struct KdParams {
-  ServoTuning servo;                          // per-body gains from the body's mass and inertia
+  ServoGains gains = ServoGains::kUniform;
+  CartesianServoParams uniform{.k_p = 2.0e4,
+                               .d_p = 900.0,
+                               .max_force = 3000.0,
+                               .k_r = 400.0,
+                               .d_r = 20.0,
+                               .max_torque = 300.0};
+  double timestep = 0.001;  // [s] the physics step, for the stability limits on damping
+  // per-body gains from each body's mass and inertia; stiffer than ServoTuning's defaults so that
+  // y = 1 tracks captures within centimetres (docs/kd-control.md)
+  ServoTuning servo{.frequency = 8.0, .max_acceleration = 200.0};
   std::optional<double> k_p, d_p, max_force;  // overrides of the tuned linear servo gains
   std::optional<double> saturation_s;         // s of Eq. 6 for the kPaper form [1/m]
   JointTrackerParams tracker;                 // scaled per joint by its strength
   TrackerKind tracker_kind = TrackerKind::kPd;
   double strength_scale = 1.0;  // multiplies every joint's strength
-  SupportRuleParams support;
-  std::optional<double> fixed_y;    // set: y for every body, the support rule is off
+  // the support rule; airborne defaults to kFromRoot here: in simulation a walking character
+  // loses contact for tens of milliseconds at a time, and kPureDynamic then drops every y to 0
+  // and lets it collapse (measured on CMU 07_01 walking at alpha 0.5: 13 cm mean tracking error
+  // with kPureDynamic, 2.2 cm with kFromRoot)
+  SupportRuleParams support{.airborne = AirborneRule::kFromRoot};
+  double support_margin = 0.02;   // [m] a body this close to the ground counts as support
+  std::optional<double> fixed_y;  // set: y for every body, the support rule is off
+  // Feed-forward (ours, not the paper's): y * (m a_hat - m g) on each body's force and
+  // y * I alpha_hat on its torque, the inverse dynamics of the target that the PD servo would
+  // otherwise have to build up through error. With it y = 1 follows fast motion (a kick) and has
+  // no gravity sag; y < 1 keeps its proportional share, as Eq. 5 does.
+  bool feedforward = true;
   std::vector<double> y_overrides;  // empty or (nbodies): NaN = rule, else fixed y
 };
 
@@ -58,6 +86,7 @@ class KdController {
   std::vector<CartesianServoParams> servo_;  // (nbodies)
   std::vector<JointTrackerParams> tracker_;  // (nbodies)
   std::vector<double> strength_;             // (nbodies) [N m]
+  std::vector<double> inertia_;              // (nbodies) [kg m^2] representative moment
   SupportWeightFilter filter_;
   std::vector<double> y_;
   std::vector<double> y_target_;

@@ -40,8 +40,10 @@ struct AimedLaunch {
   double time = 0;  // [s]
   int character = -1;
   anim::Segment segment = anim::Segment::kThorax;
-  Vec3 from = Vec3(2, 0, 0);  // [m] start relative to the body's centre of mass, world axes
-  double speed = 6;           // [m/s]
+  // [m] start relative to the body's centre of mass in the character's frame when the launch is
+  // due: x forward (where the hips face), y to its left, z up
+  Vec3 from = Vec3(2, 0, 0);
+  double speed = 6;  // [m/s]
 };
 
 struct SimulationSpec {
@@ -55,15 +57,16 @@ struct SimulationSpec {
 
 // The measurements of one character at the current step.
 struct CharacterMetrics {
-  double tracking_error_mean = 0;  // [m] mean over bodies of |com - target com|
-  double tracking_error_max = 0;   // [m] max over bodies
-  double root_height = 0;          // [m] pelvis origin above the ground
-  double target_root_height = 0;   // [m]
-  int contacts = 0;                // contacts the character is part of
-  double kinetic_energy = 0;       // [J]
-  std::vector<double> y;           // (nbodies) KD weights (1 kinematic, 0 ragdoll)
-  bool fallen = false;             // the pelvis is below 0.5 m while the target's is not
-  bool has_fallen = false;         // fallen at any step so far
+  double tracking_error_mean = 0;   // [m] mean over bodies of |com - target com|
+  double tracking_error_max = 0;    // [m] max over bodies
+  double root_height = 0;           // [m] pelvis origin above the ground
+  double target_root_height = 0;    // [m]
+  int contacts = 0;                 // contacts the character is part of
+  double kinetic_energy = 0;        // [J]
+  std::vector<double> y;            // (nbodies) KD weights (1 kinematic, 0 ragdoll)
+  std::vector<double> body_errors;  // (nbodies) [m] |com - target com| per body
+  bool fallen = false;              // the pelvis is below 0.5 m while the target's is not
+  bool has_fallen = false;          // fallen at any step so far
 };
 
 struct SimulationEvent {

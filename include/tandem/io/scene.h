@@ -31,7 +31,7 @@ struct SceneKd {
   std::optional<double> y;                    // [0, 1]; set: fixed y, alpha ignored
   double alpha = 0.5;                         // [0, 1] support rule discount per body
   std::map<std::string, double> y_overrides;  // segment name ("thorax", "hand_l") -> fixed y
-  std::string airborne = "pure_dynamic";      // "pure_dynamic" | "from_root"
+  std::string airborne = "from_root";         // "from_root" | "pure_dynamic"
   // Cartesian servo (Eq. 5)
   std::optional<double> kp;                // [N/m]   stiffness; unset: controller default
   std::optional<double> dp;                // [N s/m] damping

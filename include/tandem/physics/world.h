@@ -31,6 +31,11 @@ struct CharacterSpec {
   double joint_damping = 1.0;    // [N m s/rad] passive damping at every joint
   double joint_armature = 0.01;  // [kg m^2] added rotor inertia, keeps light hands stable at 1 ms
   double friction = 1.0;         // sliding friction coefficient of the character's geoms
+  // Collisions between a character's own bodies. Off by default: capsules are coarser than a
+  // body, so captured poses interpenetrate (a hand brushing the hip, thighs at the belly) and
+  // would be pushed apart by forces no performer felt. Other characters, objects and the
+  // ground always collide.
+  bool self_collision = false;
 };
 
 enum class Shape { kSphere, kBox, kCapsule };
@@ -69,6 +74,9 @@ struct KinematicState {
   std::vector<Transform> bodies_w;
   std::vector<Vec3> linear_velocities_w;   // [m/s]
   std::vector<Vec3> angular_velocities_w;  // [rad/s]
+  // optional, empty or (nbodies): what a controller may feed forward
+  std::vector<Vec3> com_accelerations_w;      // [m/s^2] of each body's centre of mass
+  std::vector<Vec3> angular_accelerations_w;  // [rad/s^2]
 };
 
 struct CharacterState {
@@ -174,7 +182,8 @@ namespace tandem::physics {
 
 // The kinematic state of a character's bodies following a motion at time t [s]: body transforms
 // from forward kinematics, velocities by central differences over +-h [s] (one-sided at the
-// clip's ends), so playback hands over to simulation with its momentum.
+// clip's ends), so playback hands over to simulation with its momentum; accelerations by second
+// differences over the same samples.
 KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Motion& motion,
                                     double t, double h = 1.0 / 240.0);
 
