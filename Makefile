@@ -1,4 +1,6 @@
 # The two set-up commands a new machine needs (see README.md): `make demo` and `make test`.
+# Tests build with -O1 under ASan+UBSan (what the sanitizers recommend): -O0 Eigen makes the
+# whole-clip simulation tests five times slower.
 # Both install the Debian packages first (scripts/install-deps.sh, idempotent).
 
 JOBS ?= $(shell nproc)
@@ -22,6 +24,7 @@ demo: build
 
 test: deps
 	cmake -S . -B $(TEST_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTANDEM_SANITIZE=ON \
+	  -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
 	  -DTANDEM_WARNINGS_AS_ERRORS=ON
 	cmake --build $(TEST_DIR) -j $(JOBS)
 	cd $(TEST_DIR) && ctest --output-on-failure -j $(JOBS)

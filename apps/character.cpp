@@ -1,7 +1,5 @@
 #include "character.h"
 
-#include "tandem/anim/kinematics.h"
-#include "tandem/anim/sampling.h"
 #include "tandem/io/body_mapping.h"
 #include "tandem/io/bvh.h"
 
@@ -14,7 +12,8 @@ void AddCharacterOptions(CLI::App& cmd, CharacterArgs& args) {
       ->check(CLI::PositiveNumber);
 }
 
-Result<LoadedCharacter> LoadCharacter(const std::string& bvh, const CharacterArgs& args) {
+Result<LoadedCharacter> LoadCharacter(const std::string& name, const std::string& bvh,
+                                      const CharacterArgs& args) {
   io::BvhReadOptions read;
   if (args.scale != 0) read.scale = args.scale;
   auto clip = io::ReadBvh(bvh, read);
@@ -25,21 +24,14 @@ Result<LoadedCharacter> LoadCharacter(const std::string& bvh, const CharacterArg
     if (!mapping) return mapping.error();
     options.overrides = *mapping;
   }
-  // a pasted-on T-pose in front of the capture would teleport the character in its first step
-  const int leading = anim::LeadingPoseFrames(clip->motion);
-  if (leading > 0) {
-    clip->motion = anim::ExtractRange(clip->motion, leading / clip->motion.frame_rate,
-                                      clip->motion.duration());
-  }
-  auto body = anim::BuildBodyModel(clip->motion, options);
-  if (!body) {
-    Error e = body.error();
+  auto setup = control::PrepareCharacter(name, clip->motion, options, args.yaw, args.offset);
+  if (!setup) {
+    Error e = setup.error();
     e.where = bvh;
     return e;
   }
-  const double floor = anim::EstimateFloorHeight(*body, clip->motion);
-  return LoadedCharacter{std::move(clip->motion), std::move(*body), floor, clip->info.scale,
-                         leading};
+  const double floor = anim::EstimateFloorHeight(setup->body, clip->motion);
+  return LoadedCharacter{std::move(*setup), floor, clip->info.scale};
 }
 
 }  // namespace tandem::apps

@@ -1,11 +1,11 @@
-// Loading a capture as a character: the BVH, its body model and its floor height, with the
-// options every command that simulates shares (--mass, --mapping, --scale).
+// Loading a capture as a character: the BVH, its body model, its placement in the world, with
+// the options every command that simulates shares (--mass, --mapping, --scale).
 #pragma once
 
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "tandem/anim/body_model.h"
+#include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
 
 namespace tandem::apps {
@@ -14,19 +14,20 @@ struct CharacterArgs {
   double mass = 70.0;   // [kg]
   std::string mapping;  // TOML body mapping, optional
   double scale = 0;     // [m per file unit], 0: detect
+  double yaw = 0;       // [rad] placement in the world
+  Vec3 offset = Vec3::Zero();  // [m]
 };
 
 void AddCharacterOptions(CLI::App& cmd, CharacterArgs& args);
 
 struct LoadedCharacter {
-  anim::Motion motion;
-  anim::BodyModel body;
-  double floor_height = 0;  // [m] EstimateFloorHeight
-  double file_scale = 1;    // [m per BVH unit] of the file, to write results in its unit
-  int skipped_frames = 0;   // leading pasted-on pose frames dropped (LeadingPoseFrames)
+  control::CharacterSetup setup;  // motion placed on the floor and in the world
+  double floor_height = 0;        // [m] of the capture, EstimateFloorHeight
+  double file_scale = 1;          // [m per BVH unit] of the file, to write results in its unit
 };
 
-// Reads the BVH and builds its body model (reference pose: the first frame).
-Result<LoadedCharacter> LoadCharacter(const std::string& bvh, const CharacterArgs& args);
+// Reads the BVH and prepares it (control::PrepareCharacter).
+Result<LoadedCharacter> LoadCharacter(const std::string& name, const std::string& bvh,
+                                      const CharacterArgs& args);
 
 }  // namespace tandem::apps

@@ -20,19 +20,19 @@ struct ModelArgs {
 };
 
 int RunModelExport(const ModelArgs& args) {
-  auto loaded = LoadCharacter(args.skeleton, args.character);
+  auto loaded = LoadCharacter("character", args.skeleton, args.character);
   if (!loaded) return Fail(loaded.error().message());
-  auto xml =
-      physics::CharacterModelXml(physics::CharacterSpec{.name = "character", .body = loaded->body});
+  const anim::BodyModel& body = loaded->setup.body;
+  const anim::Skeleton& skeleton = loaded->setup.motion.skeleton;
+  auto xml = physics::CharacterModelXml(physics::CharacterSpec{.name = "character", .body = body});
   if (!xml) return Fail(xml.error().message());
   if (auto st = io::WriteFileAtomic(args.output, *xml); !st) return Fail(st.error().message());
 
-  const anim::BodyModel& body = loaded->body;
   if (args.json) {
     nlohmann::json bodies = nlohmann::json::array();
     for (const anim::Body& b : body.bodies) {
       bodies.push_back({{"name", b.name},
-                        {"joint", loaded->motion.skeleton.names[b.joint]},
+                        {"joint", skeleton.names[b.joint]},
                         {"merged_joints", b.merged_joints.size()},
                         {"mass_kg", b.mass},
                         {"radius_m", b.radius}});
@@ -48,7 +48,7 @@ int RunModelExport(const ModelArgs& args) {
   std::printf("%-12s %-28s %6s %8s\n", "body", "starts at joint", "joints", "mass kg");
   for (const anim::Body& b : body.bodies) {
     std::printf("%-12s %-28s %6zu %8.2f\n", b.name.c_str(),
-                loaded->motion.skeleton.names[b.joint].c_str(), b.merged_joints.size(), b.mass);
+                skeleton.names[b.joint].c_str(), b.merged_joints.size(), b.mass);
   }
   std::printf("wrote %s (%d bodies, %.1f kg); open it with: mujoco-simulate %s\n",
               args.output.c_str(), body.num_bodies(), body.total_mass, args.output.c_str());

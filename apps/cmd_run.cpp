@@ -94,23 +94,22 @@ int RunScene(const RunArgs& args) {
                                .ground_friction = scene->ground_friction};
   std::vector<Recorded> recorded;
   for (const io::SceneCharacter& c : scene->characters) {
-    CharacterArgs ca{.mass = c.mass, .scale = c.scale.value_or(0)};
+    CharacterArgs ca{
+        .mass = c.mass, .scale = c.scale.value_or(0), .yaw = c.yaw, .offset = c.offset};
     if (c.mapping) ca.mapping = c.mapping->string();
-    auto loaded = LoadCharacter(c.motion.string(), ca);
+    auto loaded = LoadCharacter(c.name, c.motion.string(), ca);
     if (!loaded) return Fail(loaded.error().message());
-    control::CharacterSetup setup{
-        .name = c.name,
-        .motion = control::PlaceMotion(loaded->motion, loaded->body, c.yaw, c.offset),
-        .body = loaded->body,
-        .start = c.start,
-        .loop = c.loop,
-        .controller =
-            c.controller == io::SceneController::kKinematic ? control::ControllerKind::kKinematic
-            : c.controller == io::SceneController::kRagdoll ? control::ControllerKind::kRagdoll
-                                                            : control::ControllerKind::kKd};
+    control::CharacterSetup setup = std::move(loaded->setup);
+    setup.start = c.start;
+    setup.loop = c.loop;
+    setup.controller = c.controller == io::SceneController::kKinematic
+                           ? control::ControllerKind::kKinematic
+                       : c.controller == io::SceneController::kRagdoll
+                           ? control::ControllerKind::kRagdoll
+                           : control::ControllerKind::kKd;
     setup.kd = KdFromScene(c.kd, setup.body);
     Recorded r;
-    r.simulated.skeleton = loaded->motion.skeleton;
+    r.simulated.skeleton = setup.motion.skeleton;
     r.simulated.frame_rate = scene->output_rate;
     r.file_scale = loaded->file_scale;
     recorded.push_back(std::move(r));

@@ -8,3 +8,15 @@ target_include_directories(bvh_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support
 target_compile_definitions(bvh_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bvh_bench PRIVATE tandem::io tandem::anim tandem::core benchmark::benchmark
                       assimp::assimp fmt::fmt tandem_build_flags)
+
+# physics_bench: raw mj_step of our generated model and of the control suite's CMU humanoid
+# (../shared/anchors, modified at run time) against the whole KD pipeline, scaling with the
+# number of characters, and independent worlds on all cores. It includes MuJoCo directly for the
+# raw steps (benchmarks sit outside the library layering).
+find_package(Threads REQUIRED)
+add_executable(physics_bench physics_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
+target_include_directories(physics_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(physics_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_link_libraries(physics_bench PRIVATE tandem::control tandem::physics tandem::io tandem::anim
+                      tandem::core benchmark::benchmark mujoco::mujoco fmt::fmt Threads::Threads
+                      tandem_build_flags)

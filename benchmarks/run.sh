@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Runs the BVH benchmarks and records them: bash benchmarks/run.sh BUILD_DIR
+# Runs the BVH and physics benchmarks and records them: bash benchmarks/run.sh BUILD_DIR
 #
-# Writes benchmarks/results/<machine>/bvh.csv (Google Benchmark's CSV: median, mean, stddev and
-# cv of each benchmark over the repetitions) and machine.txt beside it, then prints our parse
-# throughput against assimp's per file. <machine> is $TANDEM_BENCH_MACHINE, else "ci" when $CI is
-# set, else the short host name. About 1.5 minutes with the defaults; BENCH_MIN_TIME [s per
-# repetition] and BENCH_REPETITIONS change that.
+# Writes benchmarks/results/<machine>/bvh.csv and physics.csv (Google Benchmark's CSV: median,
+# mean, stddev and cv of each benchmark over the repetitions) and machine.txt beside them, then
+# prints our parse throughput against assimp's per file and the physics ratios. <machine> is
+# $TANDEM_BENCH_MACHINE, else "ci" when $CI is set, else the short host name. About 2.5 minutes
+# with the defaults; BENCH_MIN_TIME / PHYSICS_MIN_TIME [s per repetition] and BENCH_REPETITIONS
+# change that.
 set -euo pipefail
 
 if [ $# -ne 1 ]; then
@@ -14,7 +15,9 @@ if [ $# -ne 1 ]; then
 fi
 here=$(cd "$(dirname "$0")" && pwd)
 binary=$1/benchmarks/bvh_bench
+physics_binary=$1/benchmarks/physics_bench
 [ -x "$binary" ] || { echo "bench: no benchmark binary at $binary" >&2; exit 2; }
+[ -x "$physics_binary" ] || { echo "bench: no benchmark binary at $physics_binary" >&2; exit 2; }
 if [ -n "${TANDEM_BENCH_MACHINE:-}" ]; then
   machine=$TANDEM_BENCH_MACHINE
 elif [ -n "${CI:-}" ]; then
@@ -25,10 +28,15 @@ fi
 out=$here/results/$machine
 mkdir -p "$out"
 csv=$out/bvh.csv
+physics_csv=$out/physics.csv
 
 "$binary" --benchmark_min_time="${BENCH_MIN_TIME:-1}" \
   --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
   --benchmark_out="$csv.tmp" --benchmark_out_format=csv
+# the physics benchmarks: times per step in us, items are character-steps
+"$physics_binary" --benchmark_min_time="${PHYSICS_MIN_TIME:-0.2}" \
+  --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
+  --benchmark_out="$physics_csv.tmp" --benchmark_out_format=csv
 
 # Google Benchmark puts its context (date, CPUs, load) above the CSV header: keep the CSV clean
 # and the context in machine.txt. ("Library was built as DEBUG" there is about Debian's
@@ -40,10 +48,14 @@ csv=$out/bvh.csv
   echo "compiler: $(grep -s '^CMAKE_CXX_COMPILER:' "$1/CMakeCache.txt" | cut -d= -f2)"
   echo "build type: $(grep -s '^CMAKE_BUILD_TYPE:' "$1/CMakeCache.txt" | cut -d= -f2)"
   echo "commit: $(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)"
+  echo "bvh_bench:"
   sed '/^name,/,$d' "$csv.tmp"
+  echo "physics_bench:"
+  sed '/^name,/,$d' "$physics_csv.tmp"
 } > "$out/machine.txt"
 sed -n '/^name,/,$p' "$csv.tmp" > "$csv"
-rm -f "$csv.tmp"
+sed -n '/^name,/,$p' "$physics_csv.tmp" > "$physics_csv"
+rm -f "$csv.tmp" "$physics_csv.tmp"
 
 # ours / assimp per file, from the medians; rates are per CPU second (Google Benchmark's default)
 echo
@@ -63,3 +75,46 @@ awk -F, '
       printf "%-66s %9.1f %9.1f %7s\n", f, t, a, (a > 0 ? sprintf("%.2fx", t / a) : "n/a")
     }
   }' "$csv"
+
+# physics: medians of real time per step [us]; columns found by name (user counters vary)
+echo
+echo "Physics, median us per step (1 ms steps) from $physics_csv:"
+awk -F, '
+  NR == 1 { for (i = 1; i <= NF; ++i) { gsub(/"/, "", $i); col[$i] = i }; next }
+  { gsub(/"/, "") }
+  $1 ~ /_median$/ {
+    name = $1; sub(/_median$/, "", name)
+    t[name] = $col["real_time"]
+    if (name ~ /^Scaling\/pipeline\//) { split(name, p, "/"); n[++count] = p[3] }
+    if ($col["error_occurred"] == "true") failed[name] = $col["error_message"]
+  }
+  END {
+    raw = t["RawMjStep/tandem/walk_replay"]; pipe = t["Pipeline/kd_alpha0.5"]
+    cmu = t["RawMjStep/cmu_humanoid/standing"]
+    printf "raw mj_step, ours (walk replay)       %8.1f\n", raw
+    printf "raw mj_step, ours (standing, no ctrl) %8.1f\n", t["RawMjStep/tandem/standing"]
+    printf "raw mj_step, CMU humanoid (standing)  %8.1f\n", cmu
+    printf "pipeline, KD alpha 0.5                %8.1f  ratio to raw %.2f (target <= 1.2), to CMU %.2f\n", pipe, pipe / raw, pipe / cmu
+    printf "pipeline, KD y = 1                    %8.1f  ratio to raw %.2f\n", t["Pipeline/kd_y1"], t["Pipeline/kd_y1"] / raw
+    printf "loop without metrics                  %8.1f\n", t["Loop/kd_alpha0.5"]
+    printf "\n%4s %12s %14s %12s %14s\n", "N", "pipeline", "per char-step", "raw", "per char-step"
+    best = 0
+    for (i = 1; i <= count; ++i) {
+      k = n[i]; a = t["Scaling/pipeline/" k]; r = t["Scaling/raw/" k]
+      if (("Scaling/pipeline/" k) in failed) { printf "%4d  failed: %s\n", k, failed["Scaling/pipeline/" k]; continue }
+      printf "%4d %12.1f %14.1f %12.1f %14.1f\n", k, a, a / k, r, r / k
+      # characters at real time: largest N with a step <= 1000 us, linear between measured N
+      if (a <= 1000) { best = k; lo_n = k; lo_t = a } else if (!hi_n && best > 0) { hi_n = k; hi_t = a }
+    }
+    if (hi_n) best = lo_n + (1000 - lo_t) * (hi_n - lo_n) / (hi_t - lo_t)
+    else if (best > 0) best = best * 1000 / lo_t
+    printf "characters at real time (1 kHz, one core): about %.1f%s\n", best, hi_n ? "" : " (extrapolated past the largest N that could be built)"
+    printf "CMU humanoid raw step alone: %.1f per core\n", 1000 / cmu
+  }' "$physics_csv"
+awk -F, '
+  NR == 1 { for (i = 1; i <= NF; ++i) { gsub(/"/, "", $i); col[$i] = i }; next }
+  { gsub(/"/, "") }
+  $1 ~ /^Parallel\/pipeline.*_median$/ { name = $1; sub(/_median$/, "", name); r[name] = $col["items_per_second"]; order[++k] = name }
+  END {
+    for (i = 1; i <= k; ++i) printf "%-45s %10.0f steps/s  %.2fx one thread\n", order[i], r[order[i]], r[order[i]] / r[order[1]]
+  }' "$physics_csv"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The default demo (make demo): inspect Tandem's own authored example motion and convert it to
-# glTF and to a resampled BVH. Usage: examples/demo.sh PATH/TO/tandem
+# The default demo (make demo): Tandem's own authored walk, inspected, exported to glTF, and
+# simulated in examples/ball_hit.toml (the support rule y = alpha^k at alpha = 0.5 while a 1 kg
+# ball hits the chest at 6 m/s). Usage: examples/demo.sh PATH/TO/tandem
 set -euo pipefail
 tandem="${1:?usage: demo.sh PATH/TO/tandem}"
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -13,8 +14,9 @@ echo "== tandem info examples/walk_wave.bvh"
 echo
 echo "== tandem convert examples/walk_wave.bvh -> glTF"
 "$tandem" convert "$here/walk_wave.bvh" "$out/walk_wave.glb"
-echo "== tandem convert examples/walk_wave.bvh -> BVH at 60 fps, seconds 1 to 3"
-"$tandem" convert "$here/walk_wave.bvh" "$out/walk_wave_60fps.bvh" --fps 60 --range 1:3
 echo
-echo "demo output: $out/walk_wave.glb"
-echo "             (Blender: File > Import > glTF 2.0; or any glTF viewer)"
+echo "== tandem run examples/ball_hit.toml"
+"$tandem" run "$here/ball_hit.toml" -o "$out/ball_hit"
+echo
+echo "demo output: $out/ball_hit (actor.bvh, actor.glb, metrics.csv, summary.json, events.jsonl)"
+echo "             and $out/walk_wave.glb (Blender: File > Import > glTF 2.0; or any glTF viewer)"

@@ -13,6 +13,10 @@ double TransverseInertia(const anim::Body& body) {
   return body.mass * (3 * body.radius * body.radius + length * length) / 12.0;
 }
 
+// [kg m^2] the smallest principal moment (about a capsule's long axis, m r^2 / 2): the axis on
+// which a stiff or damped orientation servo goes unstable first.
+double AxialInertia(const anim::Body& body) { return 0.5 * body.mass * body.radius * body.radius; }
+
 bool IsSupport(const physics::ContactSide& other, const physics::WorldSpec& spec) {
   if (other.kind == physics::ContactSide::Kind::kGround) return true;
   // standing on a box or hanging from a bar: a fixed object is ground too
@@ -39,8 +43,9 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
       servo = params.uniform;
       const double dt = params.timestep;
       servo.d_p = std::min(servo.d_p, 0.5 * body.mass / dt);
-      servo.d_r = std::min(servo.d_r, 0.5 * TransverseInertia(body) / dt);
-      servo.k_r = std::min(servo.k_r, 0.25 * TransverseInertia(body) / (dt * dt));
+      const double inertia = std::min(TransverseInertia(body), AxialInertia(body));
+      servo.d_r = std::min(servo.d_r, 0.5 * inertia / dt);
+      servo.k_r = std::min(servo.k_r, 0.25 * inertia / (dt * dt));
     }
     if (params.k_p) servo.k_p = *params.k_p;
     if (params.d_p) servo.d_p = *params.d_p;

@@ -37,6 +37,23 @@ anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body
   return out;
 }
 
+Result<CharacterSetup> PrepareCharacter(std::string name, const anim::Motion& capture,
+                                        const anim::BodyModelOptions& options, double yaw,
+                                        const Vec3& offset) {
+  if (capture.num_frames < 1) return Error{"cannot prepare the character", name, "no frames"};
+  // a pasted-on T-pose in front of the capture would teleport the character in its first step
+  const int leading = anim::LeadingPoseFrames(capture);
+  const anim::Motion motion =
+      leading > 0 ? anim::ExtractRange(capture, leading / capture.frame_rate, capture.duration())
+                  : capture;
+  auto body = anim::BuildBodyModel(motion, options);
+  if (!body) return body.error();
+  CharacterSetup setup{.name = std::move(name),
+                       .motion = PlaceMotion(motion, *body, yaw, offset),
+                       .body = std::move(*body)};
+  return setup;
+}
+
 Simulation::Simulation(SimulationSpec spec, physics::World world)
     : spec_(std::move(spec)), world_(std::move(world)) {}
 

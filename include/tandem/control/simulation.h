@@ -115,4 +115,11 @@ class Simulation {
 anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body, double yaw,
                          const Vec3& offset);
 
+// A capture made ready to simulate: leading pasted-on poses dropped (LeadingPoseFrames), the body
+// model built from it (hinges fitted to the clip), the motion placed on the floor and in the
+// world. The controller and its parameters are left at their defaults for the caller to set.
+Result<CharacterSetup> PrepareCharacter(std::string name, const anim::Motion& capture,
+                                        const anim::BodyModelOptions& options = {},
+                                        double yaw = 0, const Vec3& offset = Vec3::Zero());
+
 }  // namespace tandem::control
