@@ -32,13 +32,14 @@ double RestLift(const anim::BodyModel& m) {
   return -lowest;
 }
 
-void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth) {
+void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth, double x) {
   const anim::Body& body = c.body.bodies[b];
   const std::string indent(static_cast<std::size_t>(2 * depth), ' ');
   const std::string name = c.name + "/" + body.name;
-  // the root starts lifted so the rest pose stands on the ground (states are set before
-  // stepping anyway; this is what MuJoCo's viewer shows)
-  const Vec3 pos = body.parent < 0 ? Vec3(0, 0, RestLift(c.body)) : body.position_in_parent;
+  // the root starts lifted so the reference pose stands on the ground, characters side by side
+  // 2 m apart so they do not overlap before their states are set (this is what MuJoCo's viewer
+  // shows)
+  const Vec3 pos = body.parent < 0 ? Vec3(x, 0, RestLift(c.body)) : body.position_in_parent;
   // the reference pose is every joint's zero, so ranges are measured from standing
   const Quat quat = body.parent < 0 ? Quat::Identity() : body.rotation_in_parent;
   out += fmt::format("{}<body name=\"{}\" pos=\"{}\" quat=\"{}\">\n", indent, name, Vec(pos),
@@ -72,16 +73,16 @@ void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth) {
         Num(body.mass));
   }
   for (int child = b + 1; child < c.body.num_bodies(); ++child) {
-    if (c.body.bodies[child].parent == b) AppendBody(out, c, child, depth + 1);
+    if (c.body.bodies[child].parent == b) AppendBody(out, c, child, depth + 1, 0);
   }
   out += fmt::format("{}</body>\n", indent);
 }
 
 }  // namespace
 
-std::string CharacterBodiesXml(const CharacterSpec& c, int depth) {
+std::string CharacterBodiesXml(const CharacterSpec& c, int depth, double x) {
   std::string out;
-  AppendBody(out, c, 0, depth);
+  AppendBody(out, c, 0, depth, x);
   return out;
 }
 
@@ -150,10 +151,18 @@ std::string WorldXml(const WorldSpec& spec) {
   out += "  <compiler angle=\"radian\" inertiafromgeom=\"true\" autolimits=\"true\"/>\n";
   out += fmt::format("  <option timestep=\"{}\" gravity=\"{}\" integrator=\"Euler\"/>\n",
                      Num(spec.timestep), Vec(spec.gravity));
-  // buffers grow with the scene: a character standing or falling makes tens of contacts
-  const std::size_t bodies = 16 * spec.characters.size() + spec.objects.size() + 1;
-  out += fmt::format("  <size nconmax=\"{}\" njmax=\"{}\" nstack=\"{}\"/>\n", 100 + 20 * bodies,
-                     400 + 80 * bodies, 50000 + 20000 * bodies);
+  // buffers grow linearly with the scene: MuJoCo 2.2 allocates njmax x njmax matrices, so a
+  // per-body allowance grew quadratically and made 16 characters need over 2 GB; a character
+  // standing or falling makes tens of contacts and a few hundred constraint rows at most
+  const std::size_t chars = spec.characters.size();
+  const std::size_t objects = spec.objects.size();
+  // the stack holds dense (nv x nv) and (njmax x nv) scratch while stepping, so it grows with
+  // the degrees of freedom (a character has 43, an object 6) times the constraint rows
+  const std::size_t nv = 43 * chars + 6 * objects;
+  const std::size_t njmax = 200 + 150 * chars + 20 * objects;
+  out += fmt::format("  <size nconmax=\"{}\" njmax=\"{}\" nstack=\"{}\"/>\n",
+                     50 + 40 * chars + 10 * objects, njmax,
+                     200000 + 60000 * chars + 3 * nv * nv + 4 * njmax * nv);
   out += "  <visual><headlight ambient=\"0.4 0.4 0.4\"/></visual>\n";
   out += "  <default>\n";
   out += fmt::format("    <geom contype=\"{}\" conaffinity=\"{}\"/>\n", kWorldBit, kAllBits);
@@ -167,9 +176,10 @@ std::string WorldXml(const WorldSpec& spec) {
       "    <geom name=\"ground\" type=\"plane\" size=\"0 0 0.05\" friction=\"{} 0.005 0.0001\" "
       "rgba=\"0.8 0.8 0.8 1\"/>\n",
       Num(spec.ground_friction));
-  for (const CharacterSpec& c : spec.characters) {
+  for (std::size_t i = 0; i < spec.characters.size(); ++i) {
+    const CharacterSpec& c = spec.characters[i];
     // childclass puts every joint and geom of the character in its default class
-    std::string bodies = CharacterBodiesXml(c, 2);
+    std::string bodies = CharacterBodiesXml(c, 2, 2.0 * static_cast<double>(i));
     const auto first_close = bodies.find('>');
     bodies.insert(first_close, fmt::format(" childclass=\"{}\"", c.name));
     out += bodies;

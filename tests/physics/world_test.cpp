@@ -187,3 +187,30 @@ TEST(WorldTest, RejectsBadSpecsWithTheField) {
 
 }  // namespace
 }  // namespace tandem::physics
+
+namespace tandem::physics {
+namespace {
+
+// Buffers stay bounded: 32 characters build and step (a per-body constraint allowance once made
+// 16 need over 2 GB).
+TEST(WorldTest, ThirtyTwoCharactersBuildAndStep) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  WorldSpec spec;
+  const KinematicState s = SampleKinematicState(cap.body, cap.motion, 0.5);
+  for (int i = 0; i < 32; ++i) {
+    spec.characters.push_back(CharacterSpec{.name = "c" + std::to_string(i), .body = cap.body});
+  }
+  auto world = World::Create(spec);
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  for (int i = 0; i < 32; ++i) {
+    KinematicState placed = s;
+    for (Transform& t : placed.bodies_w) t.translation += Vec3(2.0 * (i % 8), 2.0 * (i / 8), 0);
+    world->SetCharacterState(i, placed);
+  }
+  for (int step = 0; step < 5; ++step) world->Step();
+  for (const WorldEvent& e : world->TakeEvents()) ADD_FAILURE() << e.detail;
+  EXPECT_TRUE(world->GetCharacterState(31).com.allFinite());
+}
+
+}  // namespace
+}  // namespace tandem::physics
