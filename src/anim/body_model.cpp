@@ -547,33 +547,32 @@ Result<BodyModel> BuildBodyModel(const Motion& motion, const BodyModelOptions& o
   // hinge axes: the principal direction of the joint's rotation vectors over the clip (not
   // centred: rest is the zero angle), signed so that the clip's mean angle is positive
   const int step = std::max(1, motion.num_frames / 400);
-  std::vector<Transform> world(motion.num_joints());
+  // forward kinematics of the sampled frames once, for every joint fit below
+  std::vector<std::vector<Transform>> frames;
+  for (int f = 0; f < motion.num_frames; f += step) {
+    frames.push_back(ForwardKinematics(motion.skeleton, motion.frame(f)));
+  }
+  // the joint's rotation away from the reference pose, where its angle is zero
+  const auto relative_at = [&](const Body& body, const std::vector<Transform>& world) {
+    return Quat(body.rotation_in_parent.conjugate() *
+                world[model->bodies[body.parent].joint].rotation.conjugate() *
+                world[body.joint].rotation);
+  };
   for (Body& body : model->bodies) {
     if (body.kind == BodyJointKind::kBall) {
       // a ball joint's cone holds every angle the clip reaches (rigs differ in what their
       // reference pose calls zero, so the anatomical default alone can cut a capture short)
-      for (int f = 0; f < motion.num_frames; f += step) {
-        ForwardKinematics(motion.skeleton, motion.translation_frames()[f],
-                          motion.rotation_frames()[f], world);
-        const Quat relative = body.rotation_in_parent.conjugate() *
-                              world[model->bodies[body.parent].joint].rotation.conjugate() *
-                              world[body.joint].rotation;
-        body.range =
-            std::min(kPi, std::max(body.range, QuatToRotationVector(relative).norm() + 0.1));
+      for (const auto& world : frames) {
+        const double angle = QuatToRotationVector(relative_at(body, world)).norm();
+        body.range = std::min(kPi, std::max(body.range, angle + 0.1));
       }
       continue;
     }
     if (body.kind != BodyJointKind::kHinge) continue;
     Mat3 scatter = Mat3::Zero();
     std::vector<Vec3> samples;
-    for (int f = 0; f < motion.num_frames; f += step) {
-      ForwardKinematics(motion.skeleton, motion.translation_frames()[f],
-                        motion.rotation_frames()[f], world);
-      // the joint's rotation away from the reference pose, where its angle is zero
-      const Quat relative = body.rotation_in_parent.conjugate() *
-                            world[model->bodies[body.parent].joint].rotation.conjugate() *
-                            world[body.joint].rotation;
-      const Vec3 v = QuatToRotationVector(relative);
+    for (const auto& world : frames) {
+      const Vec3 v = QuatToRotationVector(relative_at(body, world));
       scatter += v * v.transpose();
       samples.push_back(v);
     }

@@ -74,6 +74,19 @@ struct ObjectIds {
   std::size_t next_launch = 0;
 };
 
+// qpos and qvel sizes of a body's joint to its parent.
+int PositionSize(anim::BodyJointKind kind) {
+  return kind == anim::BodyJointKind::kFree ? 7 : kind == anim::BodyJointKind::kBall ? 4 : 1;
+}
+int VelocitySize(anim::BodyJointKind kind) {
+  return kind == anim::BodyJointKind::kFree ? 6 : kind == anim::BodyJointKind::kBall ? 3 : 1;
+}
+
+// Names become MuJoCo names inside XML attributes: no '/', quotes, markup or spaces.
+bool ValidName(const std::string& name) {
+  return !name.empty() && name.find_first_of("/\"<>& ") == std::string::npos;
+}
+
 Status ValidateSpec(const WorldSpec& spec) {
   const auto bad = [](std::string where, std::string why) {
     return Error{"invalid world", std::move(where), std::move(why)};
@@ -86,7 +99,7 @@ Status ValidateSpec(const WorldSpec& spec) {
   for (std::size_t i = 0; i < spec.characters.size(); ++i) {
     const CharacterSpec& c = spec.characters[i];
     const std::string where = fmt::format("characters[{}]", i);
-    if (c.name.empty() || c.name.find_first_of("/\"<>& ") != std::string::npos) {
+    if (!ValidName(c.name)) {
       return bad(where,
                  fmt::format("name '{}' must be non-empty without '/', quotes or spaces", c.name));
     }
@@ -100,7 +113,7 @@ Status ValidateSpec(const WorldSpec& spec) {
   for (std::size_t i = 0; i < spec.objects.size(); ++i) {
     const ObjectSpec& o = spec.objects[i];
     const std::string where = fmt::format("objects[{}]", i);
-    if (o.name.empty() || o.name.find_first_of("/\"<>& ") != std::string::npos) {
+    if (!ValidName(o.name)) {
       return bad(where,
                  fmt::format("name '{}' must be non-empty without '/', quotes or spaces", o.name));
     }
@@ -190,10 +203,8 @@ struct World::Impl {
     const CharacterIds& ids = characters[c];
     const anim::BodyModel& bm = spec.characters[c].body;
     for (int b = 0; b < bm.num_bodies(); ++b) {
-      const int nq = bm.bodies[b].kind == anim::BodyJointKind::kFree   ? 7
-                     : bm.bodies[b].kind == anim::BodyJointKind::kBall ? 4
-                                                                       : 1;
-      const int nv = nq == 7 ? 6 : nq == 4 ? 3 : 1;
+      const int nq = PositionSize(bm.bodies[b].kind);
+      const int nv = VelocitySize(bm.bodies[b].kind);
       for (int k = 0; k < nq; ++k) {
         if (!std::isfinite(d()->qpos[ids.qpos[b] + k])) {
           why = fmt::format("non-finite position of {}", bm.bodies[b].name);
@@ -222,10 +233,8 @@ struct World::Impl {
     }
     const anim::BodyModel& bm = spec.characters[c].body;
     for (int b = 0; b < bm.num_bodies(); ++b) {
-      const int nq = bm.bodies[b].kind == anim::BodyJointKind::kFree   ? 7
-                     : bm.bodies[b].kind == anim::BodyJointKind::kBall ? 4
-                                                                       : 1;
-      const int nv = nq == 7 ? 6 : nq == 4 ? 3 : 1;
+      const int nq = PositionSize(bm.bodies[b].kind);
+      const int nv = VelocitySize(bm.bodies[b].kind);
       for (int k = 0; k < nq; ++k) d()->qpos[ids.qpos[b] + k] = m()->qpos0[ids.qpos[b] + k];
       for (int k = 0; k < nv; ++k) d()->qvel[ids.dof[b] + k] = 0;
     }
