@@ -34,15 +34,16 @@ int RunInfo(const InfoArgs& args) {
   const auto body =
       anim::BuildBodyModel(m.skeleton, anim::ForwardKinematics(m.skeleton, m.frame(0)));
   const double floor = body ? anim::EstimateFloorHeight(*body, m) : 0.0;
+  const int end_sites =
+      static_cast<int>(std::count_if(m.skeleton.end_sites.begin(), m.skeleton.end_sites.end(),
+                                     [](const auto& e) { return e.has_value(); }));
 
   if (args.json) {
     nlohmann::json j;
     j["file"] = args.file;
     j["joints"] = m.num_joints();
     j["joint_names"] = m.skeleton.names;
-    j["end_sites"] =
-        static_cast<int>(std::count_if(m.skeleton.end_sites.begin(), m.skeleton.end_sites.end(),
-                                       [](const auto& e) { return e.has_value(); }));
+    j["end_sites"] = end_sites;
     j["dof"] = m.skeleton.num_channels();
     j["frames"] = m.num_frames;
     j["frame_rate"] = m.frame_rate;
@@ -61,11 +62,8 @@ int RunInfo(const InfoArgs& args) {
     return 0;
   }
   std::printf("%s\n", args.file.c_str());
-  std::printf(
-      "  joints          %d (%d end sites), root '%s'\n", m.num_joints(),
-      static_cast<int>(std::count_if(m.skeleton.end_sites.begin(), m.skeleton.end_sites.end(),
-                                     [](const auto& e) { return e.has_value(); })),
-      m.skeleton.names[0].c_str());
+  std::printf("  joints          %d (%d end sites), root '%s'\n", m.num_joints(), end_sites,
+              m.skeleton.names[0].c_str());
   std::printf("  dof             %d channels per frame\n", m.skeleton.num_channels());
   std::printf("  frames          %d at %.4g fps (frame time %.9g s)\n", m.num_frames, m.frame_rate,
               info.frame_time);

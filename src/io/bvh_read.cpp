@@ -295,7 +295,7 @@ class Reader {
         if (auto st = begin_joint(top.joint, t); !st) return st;
       } else if (EqualsNoCase(t.text, "End")) {
         if (auto st = Expect("Site", "after 'End'"); !st) return st;
-        if (auto st = ReadEndSite(joints_[top.joint], stack.size()); !st) return st;
+        if (auto st = ReadEndSite(joints_[top.joint]); !st) return st;
         stack.push_back({-1, last_brace_});
       } else if (EqualsNoCase(t.text, "MOTION")) {
         return s_.ErrorAt(t.line, t.column,
@@ -311,7 +311,7 @@ class Reader {
     return {};
   }
 
-  Status ReadEndSite(RawJoint& joint, std::size_t /*depth*/) {
+  Status ReadEndSite(RawJoint& joint) {
     const Token brace = s_.Next();
     if (brace.text != "{") {
       return s_.ErrorAt(brace.line, brace.column,

@@ -63,7 +63,6 @@ struct CharacterIds {
   std::vector<int> dof;   // (nbodies) dof address of the body's joint
   bool kinematic = false;
   std::optional<KinematicState> target;
-  std::vector<mjtNum> initial_qpos;  // the state to fall back to without a target
 };
 
 struct ObjectIds {
@@ -304,7 +303,6 @@ Result<World> World::Create(const WorldSpec& spec) {
       ids.dof.push_back(m->jnt_dofadr[joint]);
       impl->body_owner[id] = {static_cast<int>(c), static_cast<int>(ids.body.size()) - 1};
     }
-    ids.initial_qpos.assign(m->qpos0, m->qpos0 + m->nq);
     impl->characters.push_back(std::move(ids));
   }
   for (std::size_t o = 0; o < spec.objects.size(); ++o) {
