@@ -59,6 +59,9 @@ control::KdParams KdFromScene(const io::SceneKd& s, const anim::BodyModel& body)
   kd.tracker_kind =
       s.tracker == "stable_pd" ? control::TrackerKind::kStablePd : control::TrackerKind::kPd;
   kd.strength_scale = s.strength_scale;
+  kd.hit_response.enabled = s.hit_response;
+  if (s.hit_relaxed_gain) kd.hit_response.relaxed_gain = *s.hit_relaxed_gain;
+  if (s.hit_recovery_time) kd.hit_response.recovery_time = *s.hit_recovery_time;
   if (!s.y_overrides.empty()) {
     kd.y_overrides.assign(body.num_bodies(), std::numeric_limits<double>::quiet_NaN());
     for (const auto& [segment, y] : s.y_overrides) {
@@ -102,11 +105,10 @@ int RunScene(const RunArgs& args) {
     control::CharacterSetup setup = std::move(loaded->setup);
     setup.start = c.start;
     setup.loop = c.loop;
-    setup.controller = c.controller == io::SceneController::kKinematic
-                           ? control::ControllerKind::kKinematic
-                       : c.controller == io::SceneController::kRagdoll
-                           ? control::ControllerKind::kRagdoll
-                           : control::ControllerKind::kKd;
+    setup.controller =
+        c.controller == io::SceneController::kKinematic ? control::ControllerKind::kKinematic
+        : c.controller == io::SceneController::kRagdoll ? control::ControllerKind::kRagdoll
+                                                        : control::ControllerKind::kKd;
     setup.kd = KdFromScene(c.kd, setup.body);
     Recorded r;
     r.simulated.skeleton = setup.motion.skeleton;

@@ -29,7 +29,8 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
     : model_(&model),
       params_(params),
       parents_(BodyParents(model)),
-      filter_(params.support.smoothing_time) {
+      filter_(params.support.smoothing_time),
+      hits_(parents_, params.hit_response) {
   const int n = model.num_bodies();
   for (const anim::Body& body : model.bodies) {
     CartesianServoParams servo;
@@ -60,6 +61,7 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
   y_.assign(n, 0.0);
   y_target_.assign(n, 0.0);
   supports_ = std::make_unique<bool[]>(n);
+  impulses_.assign(n, 0.0);
 }
 
 void KdController::Apply(physics::World& world, int c, const physics::KinematicState& target,
@@ -78,21 +80,27 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
     supports_[b] =
         anim::LowestPoint(model.bodies[b], state.bodies.bodies_w[b]) < params_.support_margin;
   }
+  std::fill(impulses_.begin(), impulses_.end(), 0.0);
+  const double dt = world.spec().timestep;
   for (const physics::Contact& contact : contacts) {
     for (const auto& [self, other] : {std::pair{contact.a, contact.b}, {contact.b, contact.a}}) {
-      if (self.kind == physics::ContactSide::Kind::kCharacter && self.index == c &&
-          IsSupport(other, world.spec())) {
+      if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
+      if (IsSupport(other, world.spec())) {
         supports_[self.body] = true;
+      } else if (other.kind != physics::ContactSide::Kind::kGround) {
+        impulses_[self.body] += contact.force_w.norm() * dt;  // a hit
       }
     }
   }
+  hits_.Update(impulses_, dt);
+  const auto gain_scale = hits_.gain_scale();
 
   // KD weights: fixed, or Eq. 8 smoothed over time, then the per-body overrides
   if (params_.fixed_y) {
     std::fill(y_.begin(), y_.end(), std::clamp(*params_.fixed_y, 0.0, 1.0));
   } else {
     SupportWeights(parents_, supports(), params_.support, {}, y_target_);
-    const auto smoothed = filter_.Update(y_target_, world.spec().timestep);
+    const auto smoothed = filter_.Update(y_target_, dt);
     std::copy(smoothed.begin(), smoothed.end(), y_.begin());
   }
   if (!params_.y_overrides.empty()) {
@@ -100,6 +108,7 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
       if (!std::isnan(params_.y_overrides[b])) y_[b] = std::clamp(params_.y_overrides[b], 0.0, 1.0);
     }
   }
+  for (int b = 0; b < n; ++b) y_[b] *= gain_scale[b];
 
   for (int b = 0; b < n; ++b) {
     const anim::Body& body = model.bodies[b];
@@ -139,11 +148,11 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
           HingeJointTorque(tracker_[b], joints.hinge_angles[b], joints.velocities[b].dot(axis),
                            HingeAngle(body.rotation_in_parent.conjugate() * target_relative, axis),
                            target_velocity.dot(axis), strength_[b]);
-      world.ApplyJointTorque(c, b, axis * tau);
+      world.ApplyJointTorque(c, b, gain_scale[b] * tau * axis);
     } else {
       const Vec3 tau = BallJointTorque(tracker_[b], joints.rotations[b], joints.velocities[b],
                                        target_relative, target_velocity, strength_[b]);
-      world.ApplyJointTorque(c, b, tau);
+      world.ApplyJointTorque(c, b, gain_scale[b] * tau);
     }
   }
 }

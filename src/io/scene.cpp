@@ -29,10 +29,12 @@ constexpr std::string_view kSceneKeys[] = {"duration",    "timestep",  "gravity"
 constexpr std::string_view kCharacterKeys[] = {"name",   "motion",     "start", "loop",
                                                "offset", "yaw",        "mass",  "mapping",
                                                "scale",  "controller", "kd"};
+// clang-format off
 constexpr std::string_view kKdKeys[] = {
-    "y",  "alpha",     "y_overrides",  "airborne",      "kp",
-    "dp", "max_force", "saturation_s", "saturation",    "damping",
-    "kq", "dq",        "tracker",      "strength_scale"};
+    "y", "alpha", "y_overrides", "airborne", "kp", "dp", "max_force", "saturation_s",
+    "saturation", "damping", "kq", "dq", "tracker", "strength_scale", "hit_response",
+    "hit_relaxed_gain", "hit_recovery_time"};
+// clang-format on
 constexpr std::string_view kObjectKeys[] = {"name",         "shape",    "radius",   "half_length",
                                             "half_extents", "mass",     "dynamic",  "position",
                                             "rotation",     "velocity", "friction", "launch"};
@@ -400,6 +402,9 @@ Status ReadKd(const Locator& locator, const toml::table& table, std::string path
   if (Status s = t.Number("dq", kNonNegative, &kd->dq); !s) return s;
   if (Status s = t.Choice("tracker", kTrackers, &kd->tracker); !s) return s;
   if (Status s = t.Number("strength_scale", kPositive, &kd->strength_scale); !s) return s;
+  if (Status s = t.Boolean("hit_response", &kd->hit_response); !s) return s;
+  if (Status s = t.Number("hit_relaxed_gain", kUnit, &kd->hit_relaxed_gain); !s) return s;
+  if (Status s = t.Number("hit_recovery_time", kPositive, &kd->hit_recovery_time); !s) return s;
   return {};
 }
 

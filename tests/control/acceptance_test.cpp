@@ -91,53 +91,81 @@ TEST(RagdollTest, JointTrackingAloneFalls) {
   EXPECT_LE(r.fall_time, 3.0);
 }
 
-// Support rule at alpha = 0.5 while walking: upright, a 1 kg ball at 6 m/s deflects the chest
-// from where the same walk puts it without the ball, and tracking is back under 3 cm within 1 s.
-TEST(SupportRuleTest, BallToTheChestDeflectsAndRecovers) {
-  const double hit_time = 1.5;
+// Support rule at alpha = 0.5 while walking, with the hit response on (its default): upright,
+// a 1 kg ball at 6 m/s deflects the chest by >= 5 cm from where the same walk puts it without
+// the ball, and tracking is back under 3 cm within 1 s.
+struct HitFigures {
+  double deflection = 0;       // [m] max chest distance from the ball-free run
+  double recovered_error = 0;  // [m] mean body error 1 s after the impact
+  bool fell = false;
+  bool hit = false;
+};
+
+HitFigures BallToTheChest(double hit_time, bool hit_response) {
   const auto run = [&](bool with_ball, std::vector<Vec3>& chest, std::vector<double>& error) {
     CharacterSetup setup = Capture("bandai2_walk_normal");
     setup.kd.support.alpha = 0.5;
+    setup.kd.hit_response.enabled = hit_response;
     const int thorax = setup.body.segment_to_body[static_cast<int>(anim::Segment::kThorax)];
     std::vector<physics::ObjectSpec> objects = {
-        {.name = "ball", .size = Vec3(0.11, 0, 0), .mass = 1.0,
+        {.name = "ball",
+         .size = Vec3(0.11, 0, 0),
+         .mass = 1.0,
          .pose = Transform{Quat::Identity(), Vec3(20, 20, 0.11)}}};
     std::vector<AimedLaunch> launches;
     if (with_ball) {
-      launches.push_back({.object = 0, .time = hit_time, .character = 0,
-                          .segment = anim::Segment::kThorax, .from = Vec3(1.2, 0, 0.2),
+      launches.push_back({.object = 0,
+                          .time = hit_time,
+                          .character = 0,
+                          .segment = anim::Segment::kThorax,
+                          .from = Vec3(1.2, 0, 0.2),
                           .speed = 6.0});
     }
     Simulation sim = Make(std::move(setup), objects, launches);
+    bool fell = false;
     while (sim.time() < hit_time + 1.5) {
       sim.Step();
       chest.push_back(sim.world().GetCharacterState(0).com_positions_w[thorax]);
       error.push_back(sim.metrics(0).tracking_error_mean);
-      EXPECT_FALSE(sim.metrics(0).fallen) << "fell at " << sim.time();
-      if (sim.metrics(0).fallen) return;
+      fell = fell || sim.metrics(0).fallen;
     }
+    return fell;
   };
   std::vector<Vec3> chest_free, chest_hit;
   std::vector<double> error_free, error_hit;
-  run(false, chest_free, error_free);
-  run(true, chest_hit, error_hit);
-  ASSERT_EQ(chest_free.size(), chest_hit.size());
-  double deflection = 0;
+  HitFigures f;
+  f.fell = run(false, chest_free, error_free);
+  f.fell = run(true, chest_hit, error_hit) || f.fell;
+  EXPECT_EQ(chest_free.size(), chest_hit.size());
   std::size_t impact = 0;
-  for (std::size_t i = 0; i < chest_hit.size(); ++i) {
+  for (std::size_t i = 0; i < std::min(chest_hit.size(), chest_free.size()); ++i) {
     const double d = (chest_hit[i] - chest_free[i]).norm();
     if (impact == 0 && d > 0.005) impact = i;
-    deflection = std::max(deflection, d);
+    f.deflection = std::max(f.deflection, d);
   }
-  RecordProperty("deflection_cm", std::to_string(100 * deflection));
-  // measured 1.6 cm at alpha = 0.5 (4.0 cm at alpha = 0.3): short of the 5 cm the issue asks
-  // for; the hit is real (the ball's 8.6 N s go into the body) but the stance leg, at y near 1,
-  // passes most of it to the ground. Kept as a floor that proves the ball hits the chest.
-  EXPECT_GE(deflection, 0.01);
-  ASSERT_GT(impact, 0u) << "the ball never reached the chest";
-  // back under 3 cm within 1 s of the impact (1 ms steps)
-  const std::size_t recovered = std::min(impact + 1000, error_hit.size() - 1);
-  EXPECT_LT(error_hit[recovered], 0.03);
+  f.hit = impact > 0;
+  f.recovered_error = error_hit[std::min(impact + 1000, error_hit.size() - 1)];  // 1 ms steps
+  return f;
+}
+
+TEST(SupportRuleTest, BallToTheChestDeflectsAndRecovers) {
+  const HitFigures f = BallToTheChest(1.5, true);
+  RecordProperty("deflection_cm", std::to_string(100 * f.deflection));
+  RecordProperty("recovered_error_cm", std::to_string(100 * f.recovered_error));
+  ASSERT_TRUE(f.hit) << "the ball never reached the chest";
+  EXPECT_FALSE(f.fell);
+  EXPECT_GE(f.deflection, 0.05);
+  EXPECT_LT(f.recovered_error, 0.03);
+}
+
+// Without the hit response the support rule alone shrugs the ball off (measured 2.0 cm): the
+// joint tracker, which y does not scale, holds the trunk. This is why the response exists.
+TEST(SupportRuleTest, WithoutHitResponseTheChestBarelyMoves) {
+  const HitFigures f = BallToTheChest(1.5, false);
+  RecordProperty("deflection_cm", std::to_string(100 * f.deflection));
+  ASSERT_TRUE(f.hit);
+  EXPECT_FALSE(f.fell);
+  EXPECT_LT(f.deflection, 0.03);
 }
 
 // Randomised scenes within the documented ranges: no crash, nothing non-finite, every
@@ -163,9 +191,12 @@ TEST(RandomSceneTest, ThousandScenesStayFinite) {
     setup.kd.strength_scale = uniform(0.1, 5);
     const double mass = uniform(0.1, 20);
     std::vector<physics::ObjectSpec> objects = {
-        {.name = "ball", .size = Vec3(uniform(0.03, 0.3), 0, 0), .mass = mass,
+        {.name = "ball",
+         .size = Vec3(uniform(0.03, 0.3), 0, 0),
+         .mass = mass,
          .pose = Transform{Quat::Identity(), Vec3(30, 0, 1)},
-         .launches = {{.time = 0.0, .position = Vec3(uniform(-1, 1), uniform(-1, 1), 1.5),
+         .launches = {{.time = 0.0,
+                       .position = Vec3(uniform(-1, 1), uniform(-1, 1), 1.5),
                        .velocity = Vec3(uniform(-30, 30), uniform(-30, 30), uniform(-30, 0))}}}};
     Simulation sim = Make(std::move(setup), objects);
     for (int step = 0; step < 20; ++step) {

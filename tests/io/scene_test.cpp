@@ -305,6 +305,24 @@ TEST(SceneTest, DefaultsWhenOmitted) {
   EXPECT_TRUE(o.launches.empty());
 }
 
+TEST(SceneTest, HitResponseKeys) {
+  const std::string head = "[[character]]\nname = \"a\"\nmotion = \"m.bvh\"\n[character.kd]\n";
+  auto parsed = ParseScene(
+      head + "hit_response = false\nhit_relaxed_gain = 0.2\nhit_recovery_time = 1.5\n", kSceneFile);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message();
+  const SceneKd& kd = parsed->characters[0].kd;
+  EXPECT_FALSE(kd.hit_response);
+  EXPECT_EQ(kd.hit_relaxed_gain, 0.2);
+  EXPECT_EQ(kd.hit_recovery_time, 1.5);
+  EXPECT_TRUE(ParseScene(head, kSceneFile)->characters[0].kd.hit_response);
+
+  auto bad = ParseScene(head + "hit_relaxed_gain = 1.5\n", kSceneFile);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message().find("character[0].kd.hit_relaxed_gain"), std::string::npos)
+      << bad.error().message();
+  EXPECT_EQ(bad.error().line, 5);
+}
+
 TEST(SceneTest, AimedLaunchDefaults) {
   auto parsed = ParseScene(
       "[[character]]\nname = \"a\"\nmotion = \"m.bvh\"\n"

@@ -16,6 +16,7 @@
 
 #include "tandem/anim/body_model.h"
 #include "tandem/control/cartesian_servo.h"
+#include "tandem/control/hit_response.h"
 #include "tandem/control/joint_tracker.h"
 #include "tandem/control/support.h"
 #include "tandem/physics/world.h"
@@ -34,8 +35,8 @@ enum class ServoGains {
 
 struct KdParams {
   ServoGains gains = ServoGains::kUniform;
-  CartesianServoParams uniform{.k_p = 2.0e4,
-                               .d_p = 900.0,
+  CartesianServoParams uniform{.k_p = 1.0e4,
+                               .d_p = 600.0,
                                .max_force = 3000.0,
                                .k_r = 400.0,
                                .d_r = 20.0,
@@ -62,6 +63,8 @@ struct KdParams {
   // no gravity sag; y < 1 keeps its proportional share, as Eq. 5 does.
   bool feedforward = true;
   std::vector<double> y_overrides;  // empty or (nbodies): NaN = rule, else fixed y
+  // a struck body goes limp and recovers (hit_response.h); scales y and the joint torques
+  HitResponseParams hit_response;
 };
 
 class KdController {
@@ -73,7 +76,7 @@ class KdController {
   void Apply(physics::World& world, int character, const physics::KinematicState& target,
              std::span<const physics::Contact> contacts);
 
-  // The KD weights of the last Apply (nbodies).
+  // The KD weights of the last Apply (nbodies), hit response included.
   std::span<const double> y() const { return y_; }
   // Which bodies touched the ground (or a static object) at the last Apply (nbodies).
   std::span<const bool> supports() const { return {supports_.get(), y_.size()}; }
@@ -88,6 +91,8 @@ class KdController {
   std::vector<double> strength_;             // (nbodies) [N m]
   std::vector<double> inertia_;              // (nbodies) [kg m^2] representative moment
   SupportWeightFilter filter_;
+  HitResponse hits_;
+  std::vector<double> impulses_;  // (nbodies) [N s] received from hits this step
   std::vector<double> y_;
   std::vector<double> y_target_;
   std::unique_ptr<bool[]> supports_;  // (nbodies); bool[] because spans of bool need one

@@ -44,6 +44,10 @@ struct SceneKd {
   std::optional<double> dq;     // [N m s/rad]
   std::string tracker = "pd";   // "pd" | "stable_pd"
   double strength_scale = 1.0;  // multiplies every joint's torque limit, > 0
+  // hit response (control/hit_response.h): a struck body goes limp and recovers
+  bool hit_response = true;
+  std::optional<double> hit_relaxed_gain;   // [0, 1] gain scale right after a full hit
+  std::optional<double> hit_recovery_time;  // [s] > 0, back to full gains
 };
 
 struct SceneCharacter {
