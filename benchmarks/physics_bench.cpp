@@ -536,6 +536,8 @@ struct HandLoop {
   control::KdController kd;
   anim::Motion motion;
   physics::KinematicState target;
+  physics::KinematicTrack track;
+  physics::CharacterState state;
 
   static std::unique_ptr<HandLoop> Make(const control::KdParams& params) {
     physics::WorldSpec spec{.timestep = kTimestep};
@@ -567,14 +569,14 @@ void BM_LoopBreakdown(benchmark::State& state) {
       state.ResumeTiming();
     }
     const auto t0 = Clock::now();
-    const std::vector<physics::Contact> contacts = loop->world.Contacts();
+    const auto contacts = loop->world.Contacts();
+    loop->world.GetCharacterState(0, loop->state);
     const auto t1 = Clock::now();
-    loop->target =
-        physics::SampleKinematicState(Walk().body, loop->motion, loop->MotionTime() + kTimestep);
+    loop->track.Sample(Walk().body, loop->motion, loop->MotionTime() + kTimestep, loop->target);
     const auto t2 = Clock::now();
     loop->world.SetKinematicTarget(0, loop->target);
     const auto t3 = Clock::now();
-    loop->kd.Apply(loop->world, 0, loop->target, contacts);
+    loop->kd.Apply(loop->world, 0, loop->state, loop->target, contacts);
     const auto t4 = Clock::now();
     loop->world.Step();
     const auto t5 = Clock::now();
@@ -589,7 +591,7 @@ void BM_LoopBreakdown(benchmark::State& state) {
     return benchmark::Counter(v, benchmark::Counter::kAvgIterations);
   };
   state.counters["characters"] = 1;
-  state.counters["contacts_us"] = avg(contacts_us);
+  state.counters["contacts_us"] = avg(contacts_us);  // contacts and the state read
   state.counters["sample_us"] = avg(sample_us);
   state.counters["set_target_us"] = avg(set_target_us);
   state.counters["kd_apply_us"] = avg(apply_us);
@@ -631,7 +633,7 @@ void BM_PartContacts(benchmark::State& state) {
   const physics::World& world = Frozen().world;
   std::size_t n = 0;
   for (auto _ : state) {
-    std::vector<physics::Contact> c = world.Contacts();
+    const auto c = world.Contacts();
     n = c.size();
     benchmark::DoNotOptimize(c.data());
   }
@@ -660,7 +662,7 @@ void BM_PartSetKinematicTarget(benchmark::State& state) {
 }
 void BM_PartKdApply(benchmark::State& state) {
   HandLoop& l = Frozen();
-  const std::vector<physics::Contact> contacts = l.world.Contacts();
+  const auto contacts = l.world.Contacts();
   for (auto _ : state) l.kd.Apply(l.world, 0, l.target, contacts);
   // the loads accumulate without a step; they are cleared by the next World::Step
 }

@@ -17,6 +17,14 @@ double TransverseInertia(const anim::Body& body) {
 // which a stiff or damped orientation servo goes unstable first.
 double AxialInertia(const anim::Body& body) { return 0.5 * body.mass * body.radius * body.radius; }
 
+// [m] an upper bound of the distance from a body's frame origin to any point of its geometry, so
+// that bodies far above the ground skip the exact lowest-point test.
+double Reach(const anim::Body& body) {
+  double reach = std::max(body.capsule_from.norm(), body.capsule_to.norm()) + body.radius;
+  if (body.box) reach = std::max(reach, body.box_center.norm() + body.box_half_extents.norm());
+  return reach;
+}
+
 bool IsSupport(const physics::ContactSide& other, const physics::WorldSpec& spec) {
   if (other.kind == physics::ContactSide::Kind::kGround) return true;
   // standing on a box or hanging from a bar: a fixed object is ground too
@@ -29,6 +37,7 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
     : model_(&model),
       params_(params),
       parents_(BodyParents(model)),
+      rule_(parents_),
       filter_(params.support.smoothing_time),
       hits_(parents_, params.hit_response) {
   const int n = model.num_bodies();
@@ -54,6 +63,7 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
     if (params.saturation_s) servo.s = *params.saturation_s;
     servo_.push_back(servo);
     inertia_.push_back(TransverseInertia(body));
+    reach_.push_back(Reach(body));
     const double strength = body.strength * params.strength_scale;
     strength_.push_back(strength);
     tracker_.push_back(ScaledForStrength(params.tracker, strength));
@@ -66,19 +76,26 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
 
 void KdController::Apply(physics::World& world, int c, const physics::KinematicState& target,
                          std::span<const physics::Contact> contacts) {
+  world.GetCharacterState(c, state_);
+  Apply(world, c, state_, target, contacts);
+}
+
+void KdController::Apply(physics::World& world, int c, const physics::CharacterState& state,
+                         const physics::KinematicState& target,
+                         std::span<const physics::Contact> contacts) {
   const anim::BodyModel& model = *model_;
   const int n = model.num_bodies();
-
-  const physics::CharacterState state = world.GetCharacterState(c);
-  const physics::JointState joints = world.GetJointState(c);
+  world.GetJointState(c, joints_);
+  const physics::JointState& joints = joints_;
 
   // supports: bodies touching the ground or a fixed object, or within support_margin of the
   // ground: a foot that bounces for a millisecond is still standing, and treating the whole
   // body as airborne for that millisecond would drop every y to zero
   std::fill(supports_.get(), supports_.get() + n, false);
   for (int b = 0; b < n; ++b) {
-    supports_[b] =
-        anim::LowestPoint(model.bodies[b], state.bodies.bodies_w[b]) < params_.support_margin;
+    const Transform& frame = state.bodies.bodies_w[b];
+    supports_[b] = frame.translation.z() - reach_[b] < params_.support_margin &&
+                   anim::LowestPoint(model.bodies[b], frame) < params_.support_margin;
   }
   std::fill(impulses_.begin(), impulses_.end(), 0.0);
   const double dt = world.spec().timestep;
@@ -99,7 +116,7 @@ void KdController::Apply(physics::World& world, int c, const physics::KinematicS
   if (params_.fixed_y) {
     std::fill(y_.begin(), y_.end(), std::clamp(*params_.fixed_y, 0.0, 1.0));
   } else {
-    SupportWeights(parents_, supports(), params_.support, {}, y_target_);
+    rule_.Weights(supports(), params_.support, {}, y_target_);
     const auto smoothed = filter_.Update(y_target_, dt);
     std::copy(smoothed.begin(), smoothed.end(), y_.begin());
   }

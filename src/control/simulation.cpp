@@ -85,6 +85,10 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   const int n = sim.num_characters();
   sim.metrics_.resize(n);
   sim.targets_.resize(n);
+  sim.tracks_.resize(n);
+  sim.states_.resize(n);
+  sim.touching_.resize(n);
+  sim.touched_.resize(n);
   sim.fallen_.assign(n, false);
   sim.aimed_done_.assign(sim.spec_.aimed_launches.size(), false);
   for (int c = 0; c < n; ++c) {
@@ -101,6 +105,9 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
     sim.world_.SetKinematicTarget(c, sim.targets_[c]);
     sim.world_.SetCharacterState(c, sim.targets_[c]);
     sim.world_.SetKinematic(c, setup.controller == ControllerKind::kKinematic);
+  }
+  for (int c = 0; c < n; ++c) {
+    sim.world_.GetCharacterState(c, sim.states_[c]);
     sim.Measure(c, sim.world_.Contacts());
   }
   return sim;
@@ -116,14 +123,13 @@ double Simulation::MotionTime(int c, double t) const {
 
 void Simulation::Step() {
   const double t_next = world_.time() + spec_.timestep;
-  const std::vector<physics::Contact> contacts = world_.Contacts();
 
   // aimed launches: from beside the body, ballistic, leading the body's own motion
   for (std::size_t i = 0; i < spec_.aimed_launches.size(); ++i) {
     const AimedLaunch& a = spec_.aimed_launches[i];
     if (aimed_done_[i] || a.time > world_.time() + 0.5 * spec_.timestep) continue;
     aimed_done_[i] = true;
-    const physics::CharacterState s = world_.GetCharacterState(a.character);
+    const physics::CharacterState& s = states_[a.character];
     const int b = spec_.characters[a.character].body.segment_to_body[static_cast<int>(a.segment)];
     if (b < 0) continue;
     const Vec3 aim = s.com_positions_w[b];
@@ -149,12 +155,14 @@ void Simulation::Step() {
     world_.LaunchObject(a.object, start, velocity);
   }
 
+  // the contacts of the last step (a launch above changes no contact)
+  const std::span<const physics::Contact> contacts = world_.Contacts();
   for (int c = 0; c < num_characters(); ++c) {
     const CharacterSetup& setup = spec_.characters[c];
-    targets_[c] = physics::SampleKinematicState(setup.body, setup.motion, MotionTime(c, t_next));
+    tracks_[c].Sample(setup.body, setup.motion, MotionTime(c, t_next), targets_[c]);
     world_.SetKinematicTarget(c, targets_[c]);
     if (controllers_[c] && !world_.kinematic(c)) {
-      controllers_[c]->Apply(world_, c, targets_[c], contacts);
+      controllers_[c]->Apply(world_, c, states_[c], targets_[c], contacts);
     }
   }
   world_.Step();
@@ -165,14 +173,16 @@ void Simulation::Step() {
                        launch ? spec_.objects[e.index].name : spec_.characters[e.index].name,
                        e.detail});
   }
-  const std::vector<physics::Contact> after = world_.Contacts();
-  for (int c = 0; c < num_characters(); ++c) Measure(c, after);
+  for (int c = 0; c < num_characters(); ++c) {
+    world_.GetCharacterState(c, states_[c]);
+    Measure(c, world_.Contacts());
+  }
 }
 
-void Simulation::Measure(int c, const std::vector<physics::Contact>& contacts) {
+void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   const CharacterSetup& setup = spec_.characters[c];
   const anim::BodyModel& body = setup.body;
-  const physics::CharacterState s = world_.GetCharacterState(c);
+  const physics::CharacterState& s = states_[c];
   const physics::KinematicState& target = targets_[c];
   CharacterMetrics& m = metrics_[c];
   const int n = body.num_bodies();
@@ -199,30 +209,33 @@ void Simulation::Measure(int c, const std::vector<physics::Contact>& contacts) {
   }
 
   // contacts begun, per body
-  std::vector<bool> touching(n, false);
-  std::vector<std::string> with(n);
+  std::vector<bool>& touching = touching_[c];
+  std::vector<physics::ContactSide>& with = touched_[c];
+  touching.assign(n, false);
+  with.resize(n);
   for (const physics::Contact& k : contacts) {
     for (const auto& [self, other] : {std::pair{k.a, k.b}, {k.b, k.a}}) {
       if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
       touching[self.body] = true;
-      switch (other.kind) {
-        case physics::ContactSide::Kind::kGround:
-          with[self.body] = "ground";
-          break;
-        case physics::ContactSide::Kind::kObject:
-          with[self.body] = spec_.objects[other.index].name;
-          break;
-        case physics::ContactSide::Kind::kCharacter:
-          with[self.body] = spec_.characters[other.index].name + ":" +
-                            spec_.characters[other.index].body.bodies[other.body].name;
-          break;
-      }
+      with[self.body] = other;
     }
   }
+  const auto name = [&](const physics::ContactSide& other) -> std::string {
+    switch (other.kind) {
+      case physics::ContactSide::Kind::kObject:
+        return spec_.objects[other.index].name;
+      case physics::ContactSide::Kind::kCharacter:
+        return spec_.characters[other.index].name + ":" +
+               spec_.characters[other.index].body.bodies[other.body].name;
+      case physics::ContactSide::Kind::kGround:
+        break;
+    }
+    return "ground";
+  };
   for (int b = 0; b < n; ++b) {
     if (touching[b] && !was_in_contact_[c][b]) {
       events_.push_back({"contact_begin", world_.time(), setup.name,
-                         fmt::format("{} touches {}", body.bodies[b].name, with[b])});
+                         fmt::format("{} touches {}", body.bodies[b].name, name(with[b]))});
     }
     was_in_contact_[c][b] = touching[b];
   }
@@ -238,7 +251,7 @@ void Simulation::Measure(int c, const std::vector<physics::Contact>& contacts) {
 
 anim::Pose Simulation::SimulatedPose(int c) const {
   const CharacterSetup& setup = spec_.characters[c];
-  const physics::CharacterState s = world_.GetCharacterState(c);
+  const physics::CharacterState& s = states_[c];
   const anim::Pose reference = anim::SampleMotion(setup.motion, MotionTime(c, world_.time()));
   return anim::PoseFromBodies(setup.body, setup.motion.skeleton, s.bodies.bodies_w, reference);
 }

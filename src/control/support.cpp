@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <queue>
 
 #include "tandem/core/assert.h"
 
@@ -15,74 +14,98 @@ std::vector<int> BodyParents(const anim::BodyModel& model) {
   return parents;
 }
 
-namespace {
-
-// Parent-child edges from every body to the nearest body with is_source set; -1 if none.
-template <typename IsSource>
-std::vector<int> TreeDistances(std::span<const int> parents, IsSource is_source) {
+SupportRule::SupportRule(std::span<const int> parents) : parents_(parents.begin(), parents.end()) {
   const int n = static_cast<int>(parents.size());
-  // undirected adjacency of the body tree
-  std::vector<std::vector<int>> neighbours(n);
+  std::vector<int> degree(n, 0);
   for (int b = 0; b < n; ++b) {
     const int p = parents[b];
     TANDEM_ASSERT(p >= -1 && p < n && p != b, "parent must be a body index or -1");
     if (p >= 0) {
-      neighbours[b].push_back(p);
-      neighbours[p].push_back(b);
+      ++degree[b];
+      ++degree[p];
     }
   }
-  // breadth-first search from every source at once
-  std::vector<int> k(n, -1);
-  std::queue<int> open;
+  offsets_.assign(n + 1, 0);
+  for (int b = 0; b < n; ++b) offsets_[b + 1] = offsets_[b] + degree[b];
+  neighbours_.resize(offsets_[n]);
+  std::vector<int> fill(offsets_.begin(), offsets_.end() - 1);
   for (int b = 0; b < n; ++b) {
-    if (is_source(b)) {
-      k[b] = 0;
-      open.push(b);
-    }
+    const int p = parents[b];
+    if (p < 0) continue;
+    neighbours_[fill[b]++] = p;
+    neighbours_[fill[p]++] = b;
   }
-  while (!open.empty()) {
-    const int b = open.front();
-    open.pop();
-    for (int c : neighbours[b]) {
+  queue_.resize(n);
+  k_.resize(n);
+}
+
+// Parent-child edges from every body to the nearest body with is_source set; -1 if none:
+// breadth-first from every source at once.
+template <typename IsSource>
+void SupportRule::Search(IsSource is_source, std::span<int> k) {
+  const int n = static_cast<int>(parents_.size());
+  TANDEM_ASSERT(static_cast<int>(k.size()) == n, "distances must be (nbodies)");
+  int head = 0, tail = 0;
+  for (int b = 0; b < n; ++b) {
+    k[b] = is_source(b) ? 0 : -1;
+    if (k[b] == 0) queue_[tail++] = b;
+  }
+  while (head < tail) {
+    const int b = queue_[head++];
+    for (int i = offsets_[b]; i < offsets_[b + 1]; ++i) {
+      const int c = neighbours_[i];
       if (k[c] < 0) {
         k[c] = k[b] + 1;
-        open.push(c);
+        queue_[tail++] = c;
       }
     }
   }
-  return k;
 }
 
-}  // namespace
+void SupportRule::Distances(std::span<const bool> in_contact, std::span<int> k) {
+  TANDEM_ASSERT(in_contact.size() == parents_.size(), "contact flags must be (nbodies)");
+  Search([&](int b) { return in_contact[b]; }, k);
+}
+
+void SupportRule::Weights(std::span<const bool> in_contact, const SupportRuleParams& params,
+                          std::span<const double> overrides, std::span<double> y) {
+  const size_t n = parents_.size();
+  TANDEM_ASSERT(y.size() == n, "y must be (nbodies)");
+  TANDEM_ASSERT(overrides.empty() || overrides.size() == n, "overrides must be empty or (nbodies)");
+  TANDEM_ASSERT(!std::isnan(params.alpha), "alpha is NaN");
+  const double alpha = std::clamp(params.alpha, 0.0, 1.0);
+  if (alpha != powers_alpha_) {
+    // pow(0, 0) = 1: supports keep y = 1 even at alpha = 0
+    powers_.resize(n + 2);
+    for (size_t e = 0; e < powers_.size(); ++e) powers_[e] = std::pow(alpha, static_cast<int>(e));
+    powers_alpha_ = alpha;
+  }
+  const bool airborne =
+      std::none_of(in_contact.begin(), in_contact.end(), [](bool c) { return c; });
+  int shift = 0;
+  if (airborne && params.airborne == AirborneRule::kFromRoot) {
+    // a virtual support under every root: k = edges to the root + 1
+    Search([&](int b) { return parents_[b] < 0; }, k_);
+    shift = 1;
+  } else {
+    Distances(in_contact, k_);
+  }
+  for (size_t b = 0; b < n; ++b) {
+    y[b] = k_[b] < 0 ? 0.0 : powers_[k_[b] + shift];
+    if (!overrides.empty() && !std::isnan(overrides[b])) y[b] = std::clamp(overrides[b], 0.0, 1.0);
+  }
+}
 
 std::vector<int> SupportDistances(std::span<const int> parents, std::span<const bool> in_contact) {
-  TANDEM_ASSERT(in_contact.size() == parents.size(), "contact flags must be (nbodies)");
-  return TreeDistances(parents, [&](int b) { return in_contact[b]; });
+  std::vector<int> k(parents.size());
+  SupportRule(parents).Distances(in_contact, k);
+  return k;
 }
 
 void SupportWeights(std::span<const int> parents, std::span<const bool> in_contact,
                     const SupportRuleParams& params, std::span<const double> overrides,
                     std::span<double> y) {
-  const size_t n = parents.size();
-  TANDEM_ASSERT(y.size() == n, "y must be (nbodies)");
-  TANDEM_ASSERT(overrides.empty() || overrides.size() == n, "overrides must be empty or (nbodies)");
-  TANDEM_ASSERT(!std::isnan(params.alpha), "alpha is NaN");
-  const double alpha = std::clamp(params.alpha, 0.0, 1.0);
-  const std::vector<int> k = SupportDistances(parents, in_contact);
-  const bool airborne =
-      std::none_of(in_contact.begin(), in_contact.end(), [](bool c) { return c; });
-
-  std::vector<int> exponent = k;
-  if (airborne && params.airborne == AirborneRule::kFromRoot) {
-    // a virtual support under every root: k = edges to the root + 1
-    exponent = TreeDistances(parents, [&](int b) { return parents[b] < 0; });
-    for (int& e : exponent) ++e;
-  }
-  for (size_t b = 0; b < n; ++b) {
-    // pow(0, 0) = 1: supports keep y = 1 even at alpha = 0
-    y[b] = exponent[b] < 0 ? 0.0 : std::pow(alpha, exponent[b]);
-    if (!overrides.empty() && !std::isnan(overrides[b])) y[b] = std::clamp(overrides[b], 0.0, 1.0);
-  }
+  SupportRule(parents).Weights(in_contact, params, overrides, y);
 }
 
 SupportWeightFilter::SupportWeightFilter(double time_constant) : time_constant_(time_constant) {

@@ -1,3 +1,6 @@
+#include <algorithm>
+#include <cmath>
+
 #include "tandem/anim/kinematics.h"
 #include "tandem/anim/sampling.h"
 #include "tandem/physics/world.h"
@@ -42,6 +45,86 @@ KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Mo
     s.angular_accelerations_w[b] = 2.0 * (w1 - w0) / (h0 + h1);
   }
   return s;
+}
+
+namespace {
+
+// The state at frame f with the frame-level differences: velocities central over f - 1 and
+// f + 1 (one-sided at the clip's ends), accelerations by second differences (zero at the ends).
+// Interpolated between frames these are the smooth motion through the frames; differences over a
+// short h (SampleKinematicState) would instead see the kinks of frame-to-frame slerp, and an
+// acceleration spike at a frame spread over the whole frame interval would overshoot.
+KinematicState FrameState(const anim::BodyModel& model, const anim::Motion& motion, int f) {
+  const int last = std::max(motion.num_frames - 1, 0);
+  const auto bodies_at = [&](int g) {
+    g = std::clamp(g, 0, last);
+    return anim::BodyTransforms(
+        model, anim::ForwardKinematics(motion.skeleton,
+                                       anim::SampleMotion(motion, g / motion.frame_rate)));
+  };
+  KinematicState s;
+  s.bodies_w = bodies_at(f);
+  const int n = model.num_bodies();
+  s.linear_velocities_w.assign(n, Vec3::Zero());
+  s.angular_velocities_w.assign(n, Vec3::Zero());
+  s.com_accelerations_w.assign(n, Vec3::Zero());
+  s.angular_accelerations_w.assign(n, Vec3::Zero());
+  if (last == 0) return s;
+  const int f0 = std::max(f - 1, 0), f1 = std::min(f + 1, last);
+  const auto before = bodies_at(f0);
+  const auto after = bodies_at(f1);
+  const double dt = 1.0 / motion.frame_rate;
+  const double span = (f1 - f0) * dt;
+  const bool central = f0 < f && f < f1;
+  for (int b = 0; b < n; ++b) {
+    s.linear_velocities_w[b] = (after[b].translation - before[b].translation) / span;
+    s.angular_velocities_w[b] =
+        QuatToRotationVector(after[b].rotation * before[b].rotation.conjugate()) / span;
+    if (!central) continue;
+    const Vec3& com = model.bodies[b].com;
+    const Vec3 c0 = before[b].Apply(com), c = s.bodies_w[b].Apply(com), c1 = after[b].Apply(com);
+    s.com_accelerations_w[b] = (c1 - 2.0 * c + c0) / (dt * dt);
+    const Vec3 w0 = QuatToRotationVector(s.bodies_w[b].rotation * before[b].rotation.conjugate());
+    const Vec3 w1 = QuatToRotationVector(after[b].rotation * s.bodies_w[b].rotation.conjugate());
+    s.angular_accelerations_w[b] = (w1 - w0) / (dt * dt);
+  }
+  return s;
+}
+
+}  // namespace
+
+void KinematicTrack::Sample(const anim::BodyModel& model, const anim::Motion& motion, double t,
+                            KinematicState& out) {
+  const int last = std::max(motion.num_frames - 1, 0);
+  const double position = std::clamp(t, 0.0, motion.duration()) * motion.frame_rate;
+  const int frame = std::clamp(static_cast<int>(std::floor(position)), 0, last);
+  const double u = frame < last ? std::clamp(position - frame, 0.0, 1.0) : 0.0;
+  if (frame != frame_) {
+    if (frame_ >= 0 && frame == frame_ + 1) {
+      std::swap(before_, after_);
+    } else {
+      before_ = FrameState(model, motion, frame);
+    }
+    after_ = FrameState(model, motion, std::min(frame + 1, last));
+    frame_ = frame;
+  }
+  const int n = static_cast<int>(before_.bodies_w.size());
+  const auto blend = [u](const std::vector<Vec3>& a, const std::vector<Vec3>& b,
+                         std::vector<Vec3>& to) {
+    to.resize(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) to[i] = (1 - u) * a[i] + u * b[i];
+  };
+  out.bodies_w.resize(n);
+  for (int b = 0; b < n; ++b) {
+    out.bodies_w[b] =
+        Transform{before_.bodies_w[b].rotation.slerp(u, after_.bodies_w[b].rotation),
+                  (1 - u) * before_.bodies_w[b].translation + u * after_.bodies_w[b].translation};
+  }
+  blend(before_.linear_velocities_w, after_.linear_velocities_w, out.linear_velocities_w);
+  blend(before_.angular_velocities_w, after_.angular_velocities_w, out.angular_velocities_w);
+  blend(before_.com_accelerations_w, after_.com_accelerations_w, out.com_accelerations_w);
+  blend(before_.angular_accelerations_w, after_.angular_accelerations_w,
+        out.angular_accelerations_w);
 }
 
 }  // namespace tandem::physics

@@ -63,6 +63,9 @@ struct CharacterIds {
   std::vector<int> dof;   // (nbodies) dof address of the body's joint
   bool kinematic = false;
   std::optional<KinematicState> target;
+  // loads of the next step, world frame, at each body's centre of mass (nbodies)
+  std::vector<Vec3> force_w, torque_w;
+  bool loaded = false;
 };
 
 struct ObjectIds {
@@ -152,7 +155,11 @@ struct World::Impl {
   std::vector<std::pair<int, int>> body_owner;
   std::vector<int> geom_object;  // MuJoCo geom id -> object index or -1
   std::vector<WorldEvent> events;
+  std::vector<Contact> contacts;  // solved in the last step, forces included
   int bad_qacc_warnings = 0;
+  // qpos or qvel was written since the last mj_step1: positions, velocities and contacts in
+  // mjData are out of date and the next step recomputes them first
+  bool stale = false;
 
   mjModel* m() const { return model.get(); }
   mjData* d() const { return data.get(); }
@@ -239,6 +246,74 @@ struct World::Impl {
     }
   }
 
+  // Joint-space loads of the body wrenches: for each dof j, cdof_j . W, where W is the wrench of
+  // the dof's body's subtree about the tree's centre of mass (MuJoCo's com-based frame). One
+  // pass from the leaves up, O(bodies + dofs), instead of a Jacobian per loaded body (what
+  // xfrc_applied costs inside mj_step: O(bodies x dofs)).
+  void WriteBodyLoads() {
+    const mjModel* m = this->m();
+    mjData* d = this->d();
+    for (std::size_t c = 0; c < characters.size(); ++c) {
+      CharacterIds& ids = characters[c];
+      if (!ids.loaded) continue;
+      const anim::BodyModel& bm = spec.characters[c].body;
+      const int n = bm.num_bodies();
+      const Vec3 c0 = ToVec(d->subtree_com + 3 * m->body_rootid[ids.body[0]]);
+      for (int b = 0; b < n; ++b) {
+        ids.torque_w[b] += (ToVec(d->xipos + 3 * ids.body[b]) - c0).cross(ids.force_w[b]);
+      }
+      for (int b = n - 1; b > 0; --b) {
+        const int p = bm.bodies[b].parent;
+        ids.force_w[p] += ids.force_w[b];
+        ids.torque_w[p] += ids.torque_w[b];
+      }
+      for (int b = 0; b < n; ++b) {
+        const int nv = VelocitySize(bm.bodies[b].kind);
+        for (int k = 0; k < nv; ++k) {
+          const int j = ids.dof[b] + k;
+          const mjtNum* cdof = d->cdof + 6 * j;
+          d->qfrc_applied[j] +=
+              ToVec(cdof).dot(ids.torque_w[b]) + ToVec(cdof + 3).dot(ids.force_w[b]);
+        }
+      }
+      std::fill(ids.force_w.begin(), ids.force_w.end(), Vec3::Zero());
+      std::fill(ids.torque_w.begin(), ids.torque_w.end(), Vec3::Zero());
+      ids.loaded = false;
+    }
+  }
+
+  void CacheContacts() {
+    const mjModel* m = this->m();
+    const mjData* d = this->d();
+    contacts.clear();
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& con = d->contact[i];
+      Contact c;
+      c.a = SideOfGeom(con.geom1);
+      c.b = SideOfGeom(con.geom2);
+      c.position_w = ToVec(con.pos);
+      c.normal_w = ToVec(con.frame);
+      mjtNum f[6];
+      mj_contactForce(m, d, i, f);
+      // the contact frame's rows are the normal and two tangents; f is in that frame
+      Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> frame(con.frame);
+      c.force_w = frame.transpose() * Vec3(f[0], f[1], f[2]);
+      contacts.push_back(c);
+    }
+  }
+
+  // mj_forward after a state write: positions, velocities, contacts and their forces.
+  void Forward() {
+    try {
+      mj_forward(m(), d());
+    } catch (const MujocoError&) {
+      mj_resetData(m(), d());
+      mj_forward(m(), d());
+    }
+    CacheContacts();
+    stale = false;
+  }
+
   ContactSide SideOfGeom(int geom) const {
     ContactSide side;
     if (geom_object[geom] >= 0) {
@@ -303,6 +378,8 @@ Result<World> World::Create(const WorldSpec& spec) {
       ids.dof.push_back(m->jnt_dofadr[joint]);
       impl->body_owner[id] = {static_cast<int>(c), static_cast<int>(ids.body.size()) - 1};
     }
+    ids.force_w.assign(ids.body.size(), Vec3::Zero());
+    ids.torque_w.assign(ids.body.size(), Vec3::Zero());
     impl->characters.push_back(std::move(ids));
   }
   for (std::size_t o = 0; o < spec.objects.size(); ++o) {
@@ -329,6 +406,7 @@ Result<World> World::Create(const WorldSpec& spec) {
   } catch (const MujocoError& e) {
     return Error{"cannot build the world", "model", e.what()};
   }
+  impl->CacheContacts();
   return World(std::move(impl));
 }
 
@@ -348,56 +426,72 @@ void World::SetCharacterState(int c, const KinematicState& state) {
     mj_forward(impl_->m(), impl_->d());
   } catch (const MujocoError&) {
     impl_->ResetCharacter(c);
+    impl_->Forward();
+    return;
   }
+  impl_->CacheContacts();
+  impl_->stale = false;
 }
 
 CharacterState World::GetCharacterState(int c) const {
+  CharacterState s;
+  GetCharacterState(c, s);
+  return s;
+}
+
+void World::GetCharacterState(int c, CharacterState& s) const {
   const mjModel* m = impl_->m();
   const mjData* d = impl_->d();
   const CharacterIds& ids = impl_->characters[c];
   const int n = num_bodies(c);
-  CharacterState s;
   s.bodies.bodies_w.resize(n);
   s.bodies.linear_velocities_w.resize(n);
   s.bodies.angular_velocities_w.resize(n);
   s.com_positions_w.resize(n);
-  std::vector<Vec3> com_velocity(n);
+  s.com = s.linear_momentum = s.angular_momentum = Vec3::Zero();
+  s.kinetic_energy = 0;
+  // cvel is [angular; linear at the tree's centre of mass c0]: a point p moves at v + w x (p - c0)
+  const Vec3 c0 = ToVec(d->subtree_com + 3 * m->body_rootid[ids.body[0]]);
   double mass = 0;
   for (int b = 0; b < n; ++b) {
     const int id = ids.body[b];
-    s.bodies.bodies_w[b] = Transform{ToQuat(d->xquat + 4 * id), ToVec(d->xpos + 3 * id)};
-    mjtNum frame_vel[6], com_vel[6];
-    mj_objectVelocity(m, d, mjOBJ_XBODY, id, frame_vel, 0);
-    mj_objectVelocity(m, d, mjOBJ_BODY, id, com_vel, 0);
-    s.bodies.angular_velocities_w[b] = ToVec(frame_vel);
-    s.bodies.linear_velocities_w[b] = ToVec(frame_vel + 3);
-    com_velocity[b] = ToVec(com_vel + 3);
+    const Vec3 origin = ToVec(d->xpos + 3 * id);
+    const Vec3 w = ToVec(d->cvel + 6 * id);
+    const Vec3 v0 = ToVec(d->cvel + 6 * id + 3);
+    s.bodies.bodies_w[b] = Transform{ToQuat(d->xquat + 4 * id), origin};
+    s.bodies.angular_velocities_w[b] = w;
+    s.bodies.linear_velocities_w[b] = v0 + w.cross(origin - c0);
     s.com_positions_w[b] = ToVec(d->xipos + 3 * id);
     const double mb = m->body_mass[id];
     mass += mb;
     s.com += mb * s.com_positions_w[b];
-    s.linear_momentum += mb * com_velocity[b];
+    s.linear_momentum += mb * (v0 + w.cross(s.com_positions_w[b] - c0));
   }
   if (mass > 0) s.com /= mass;
   for (int b = 0; b < n; ++b) {
     const int id = ids.body[b];
     const double mb = m->body_mass[id];
+    const Vec3& w = s.bodies.angular_velocities_w[b];
+    const Vec3 com_velocity = ToVec(d->cvel + 6 * id + 3) + w.cross(s.com_positions_w[b] - c0);
     Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> r(d->ximat + 9 * id);
     const Vec3 inertia_diag = ToVec(m->body_inertia + 3 * id);
-    const Vec3& w = s.bodies.angular_velocities_w[b];
     const Vec3 spin = r * inertia_diag.asDiagonal() * (r.transpose() * w);
-    s.angular_momentum += (s.com_positions_w[b] - s.com).cross(mb * com_velocity[b]) + spin;
-    s.kinetic_energy += 0.5 * mb * com_velocity[b].squaredNorm() + 0.5 * w.dot(spin);
+    s.angular_momentum += (s.com_positions_w[b] - s.com).cross(mb * com_velocity) + spin;
+    s.kinetic_energy += 0.5 * mb * com_velocity.squaredNorm() + 0.5 * w.dot(spin);
   }
-  return s;
 }
 
 JointState World::GetJointState(int c) const {
+  JointState js;
+  GetJointState(c, js);
+  return js;
+}
+
+void World::GetJointState(int c, JointState& js) const {
   const mjData* d = impl_->d();
   const CharacterIds& ids = impl_->characters[c];
   const anim::BodyModel& bm = impl_->spec.characters[c].body;
   const int n = bm.num_bodies();
-  JointState js;
   js.rotations.assign(n, Quat::Identity());
   js.velocities.assign(n, Vec3::Zero());
   js.hinge_angles.assign(n, 0.0);
@@ -413,7 +507,6 @@ JointState World::GetJointState(int c) const {
       js.velocities[b] = ToVec(d->qvel + ids.dof[b]);
     }
   }
-  return js;
 }
 
 void World::SetKinematic(int c, bool kinematic) { impl_->characters[c].kinematic = kinematic; }
@@ -425,13 +518,15 @@ void World::SetKinematicTarget(int c, const KinematicState& target) {
 }
 
 void World::ApplyBodyForce(int c, int body, const Vec3& force_w) {
-  mjtNum* f = impl_->d()->xfrc_applied + 6 * impl_->characters[c].body[body];
-  for (int k = 0; k < 3; ++k) f[k] += force_w[k];
+  CharacterIds& ids = impl_->characters[c];
+  ids.force_w[body] += force_w;
+  ids.loaded = true;
 }
 
 void World::ApplyBodyTorque(int c, int body, const Vec3& torque_w) {
-  mjtNum* f = impl_->d()->xfrc_applied + 6 * impl_->characters[c].body[body];
-  for (int k = 0; k < 3; ++k) f[3 + k] += torque_w[k];
+  CharacterIds& ids = impl_->characters[c];
+  ids.torque_w[body] += torque_w;
+  ids.loaded = true;
 }
 
 void World::ApplyJointTorque(int c, int body, const Vec3& torque_l) {
@@ -460,22 +555,21 @@ void World::Step() {
       LaunchObject(static_cast<int>(o), l.position, l.velocity);
     }
   }
-  // kinematic characters start the step on their target
-  for (int c = 0; c < num_characters(); ++c) {
-    if (w.characters[c].kinematic && w.characters[c].target)
-      w.WriteState(c, *w.characters[c].target);
-  }
-
+  // mj_step split in two: mj_step1 (positions, velocities, collisions) ran at the end of the
+  // last step, so the state read between steps is the integrated one; here mj_step2
+  // (forces, constraints, integration) after the body loads are in joint space
   bool failed = false;
   std::string failure;
   try {
-    mj_step(m, d);
+    if (w.stale) mj_step1(m, d);
+    w.WriteBodyLoads();
+    mj_step2(m, d);
   } catch (const MujocoError& e) {
     failed = true;
     failure = e.what();
   }
-  mju_zero(d->xfrc_applied, 6 * m->nbody);
   mju_zero(d->qfrc_applied, m->nv);
+  w.CacheContacts();
 
   // MuJoCo resets the whole state when accelerations go bad; every character was affected
   const int bad = d->warning[mjWARN_BADQACC].number;
@@ -484,47 +578,32 @@ void World::Step() {
     failed = true;
     failure = "bad accelerations: MuJoCo reset the state";
   }
-  bool reset = failed;
   for (int c = 0; c < num_characters(); ++c) {
     std::string why = failure;
     if (failed || w.CharacterDiverged(c, why)) {
-      reset = true;
       w.ResetCharacter(c);
       w.events.push_back(
           {WorldEvent::Kind::kDivergence, d->time, c,
            fmt::format("{}: {}; back to kinematic playback", w.spec.characters[c].name, why)});
     }
   }
-  if (reset) {
-    try {
-      mj_forward(m, d);
-    } catch (const MujocoError&) {
-      mj_resetData(m, d);
+  // kinematic characters end the step on their target (the target of the step's end time),
+  // having moved through the step with the target velocity they were given at the last one
+  for (int c = 0; c < num_characters(); ++c) {
+    if (w.characters[c].kinematic && w.characters[c].target) {
+      w.WriteState(c, *w.characters[c].target);
     }
+  }
+  try {
+    mj_step1(m, d);
+    w.stale = false;
+  } catch (const MujocoError&) {
+    mj_resetData(m, d);
+    w.Forward();
   }
 }
 
-std::vector<Contact> World::Contacts() const {
-  const mjModel* m = impl_->m();
-  const mjData* d = impl_->d();
-  std::vector<Contact> out;
-  out.reserve(d->ncon);
-  for (int i = 0; i < d->ncon; ++i) {
-    const mjContact& con = d->contact[i];
-    Contact c;
-    c.a = impl_->SideOfGeom(con.geom1);
-    c.b = impl_->SideOfGeom(con.geom2);
-    c.position_w = ToVec(con.pos);
-    c.normal_w = ToVec(con.frame);
-    mjtNum f[6];
-    mj_contactForce(m, d, i, f);
-    // the contact frame's rows are the normal and two tangents; f is in that frame
-    Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> frame(con.frame);
-    c.force_w = frame.transpose() * Vec3(f[0], f[1], f[2]);
-    out.push_back(c);
-  }
-  return out;
-}
+std::span<const Contact> World::Contacts() const { return impl_->contacts; }
 
 std::vector<WorldEvent> World::TakeEvents() { return std::exchange(impl_->events, {}); }
 
@@ -537,6 +616,7 @@ void World::LaunchObject(int o, const Vec3& position, const Vec3& velocity) {
     d->qvel[ids.dof + k] = velocity[k];
     d->qvel[ids.dof + 3 + k] = 0;
   }
+  impl_->stale = true;
   impl_->events.push_back(
       {WorldEvent::Kind::kLaunch, d->time, o,
        fmt::format("{} launched at {:.2f} m/s", impl_->spec.objects[o].name, velocity.norm())});

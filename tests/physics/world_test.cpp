@@ -94,6 +94,97 @@ TEST(WorldTest, HandoverKeepsMomentum) {
   EXPECT_LT((sim.angular_momentum - playback.angular_momentum).norm() / l, 0.01);
 }
 
+// A character floating in zero gravity, posed from the capture and lifted clear of the ground.
+struct Floating {
+  Capture cap;
+  World world;
+  KinematicState start;
+};
+
+Floating MakeFloating() {
+  Capture cap = LoadCapture("cmu_07_01_walk");
+  WorldSpec spec = OneCharacter(cap.body);
+  spec.gravity = Vec3::Zero();
+  spec.characters[0].joint_damping = 0;
+  auto world = World::Create(spec);
+  EXPECT_TRUE(world.ok()) << world.error().message();
+  KinematicState start = SampleKinematicState(cap.body, cap.motion, 0.5);
+  for (Transform& t : start.bodies_w) t.translation.z() += 3.0;
+  for (Vec3& v : start.angular_velocities_w) v.setZero();
+  for (Vec3& v : start.linear_velocities_w) v = Vec3(0.3, -0.2, 0.1);
+  world->SetCharacterState(0, start);
+  return {std::move(cap), std::move(*world), std::move(start)};
+}
+
+// The state read after Step is the integrated one (mj_step1 runs at the end of the step).
+TEST(WorldTest, StateAfterStepIsTheIntegratedState) {
+  Floating f = MakeFloating();
+  const CharacterState before = f.world.GetCharacterState(0);
+  for (int i = 0; i < 10; ++i) f.world.Step();
+  const CharacterState after = f.world.GetCharacterState(0);
+  // free flight at constant momentum: the centre of mass moved by v * 10 dt exactly
+  const Vec3 v = before.linear_momentum / f.cap.body.total_mass;
+  EXPECT_LT((after.com - before.com - v * 10 * f.world.spec().timestep).norm(), 1e-9);
+}
+
+// Body forces act at the centre of mass and torques on the body: over one step the whole
+// character's linear momentum changes by F dt and its angular momentum about the centre of mass
+// by ((x_b - com) x F + tau) dt.
+TEST(WorldTest, BodyLoadsChangeMomentumAsNewtonSays) {
+  Floating f = MakeFloating();
+  const double dt = f.world.spec().timestep;
+  const CharacterState before = f.world.GetCharacterState(0);
+  const Vec3 force(40, -25, 60), torque(3, 5, -2);
+  const int hand = f.cap.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  const int thigh = f.cap.body.segment_to_body[static_cast<int>(anim::Segment::kThighRight)];
+  f.world.ApplyBodyForce(0, hand, force);
+  f.world.ApplyBodyTorque(0, thigh, torque);
+  f.world.Step();
+  const CharacterState after = f.world.GetCharacterState(0);
+  const Vec3 dp = after.linear_momentum - before.linear_momentum;
+  EXPECT_LT((dp - force * dt).norm(), 1e-6 * force.norm()) << dp.transpose();
+  const Vec3 expected = ((before.com_positions_w[hand] - before.com).cross(force) + torque) * dt;
+  const Vec3 dl = after.angular_momentum - before.angular_momentum;
+  // first order in dt: the bodies move during the step
+  EXPECT_LT((dl - expected).norm(), 0.02 * expected.norm())
+      << dl.transpose() << " vs " << expected.transpose();
+  // loads last one step
+  const CharacterState later = (f.world.Step(), f.world.GetCharacterState(0));
+  EXPECT_LT((later.linear_momentum - after.linear_momentum).norm(), 1e-6);
+}
+
+// The per-frame track equals the capture's frames at frame times and moves smoothly between.
+TEST(KinematicTrackTest, MatchesTheFramesAndInterpolatesBetween) {
+  const Capture cap = LoadCapture("bandai2_walk_normal");
+  KinematicTrack track;
+  KinematicState out;
+  const double dt = 1.0 / cap.motion.frame_rate;
+  for (int f = 10; f < 20; ++f) {
+    track.Sample(cap.body, cap.motion, f * dt, out);
+    const KinematicState exact = SampleKinematicState(cap.body, cap.motion, f * dt);
+    for (int b = 0; b < cap.body.num_bodies(); ++b) {
+      EXPECT_LT((out.bodies_w[b].translation - exact.bodies_w[b].translation).norm(), 1e-9);
+      EXPECT_LT(QuatAngularDistance(out.bodies_w[b].rotation, exact.bodies_w[b].rotation), 1e-9);
+    }
+    // half way: within what a frame moves, and the velocity integrates to the frame step
+    track.Sample(cap.body, cap.motion, (f + 0.5) * dt, out);
+    const KinematicState a = SampleKinematicState(cap.body, cap.motion, f * dt);
+    const KinematicState b = SampleKinematicState(cap.body, cap.motion, (f + 1) * dt);
+    for (int k = 0; k < cap.body.num_bodies(); ++k) {
+      const Vec3 mid = 0.5 * (a.bodies_w[k].translation + b.bodies_w[k].translation);
+      EXPECT_LT((out.bodies_w[k].translation - mid).norm(), 1e-9);
+      const Vec3 step = b.bodies_w[k].translation - a.bodies_w[k].translation;
+      EXPECT_LT((out.linear_velocities_w[k] * dt - step).norm(), 0.5 * step.norm() + 2e-3);
+    }
+  }
+  // clamped past the end, and a jump backwards recomputes
+  track.Sample(cap.body, cap.motion, cap.motion.duration() + 1, out);
+  EXPECT_EQ(out.bodies_w.size(), cap.body.bodies.size());
+  track.Sample(cap.body, cap.motion, 0.0, out);
+  const KinematicState first = SampleKinematicState(cap.body, cap.motion, 0.0);
+  EXPECT_LT((out.bodies_w[0].translation - first.bodies_w[0].translation).norm(), 1e-9);
+}
+
 TEST(WorldTest, BallRestsOnGroundWithItsWeight) {
   WorldSpec spec;
   spec.objects.push_back(ObjectSpec{.name = "ball",

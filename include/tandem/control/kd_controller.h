@@ -75,6 +75,10 @@ class KdController {
   // and frame-origin velocities, world). `contacts` is the world's contact list of this step.
   void Apply(physics::World& world, int character, const physics::KinematicState& target,
              std::span<const physics::Contact> contacts);
+  // The same with the character's state as the world reports it now (GetCharacterState), for
+  // a loop that reads it anyway.
+  void Apply(physics::World& world, int character, const physics::CharacterState& state,
+             const physics::KinematicState& target, std::span<const physics::Contact> contacts);
 
   // The KD weights of the last Apply (nbodies), hit response included.
   std::span<const double> y() const { return y_; }
@@ -90,9 +94,13 @@ class KdController {
   std::vector<JointTrackerParams> tracker_;  // (nbodies)
   std::vector<double> strength_;             // (nbodies) [N m]
   std::vector<double> inertia_;              // (nbodies) [kg m^2] representative moment
+  std::vector<double> reach_;  // (nbodies) [m] farthest the body's geometry is from its origin
+  SupportRule rule_;
   SupportWeightFilter filter_;
   HitResponse hits_;
-  std::vector<double> impulses_;  // (nbodies) [N s] received from hits this step
+  std::vector<double> impulses_;   // (nbodies) [N s] received from hits this step
+  physics::CharacterState state_;  // buffers of the per-step state reads
+  physics::JointState joints_;
   std::vector<double> y_;
   std::vector<double> y_target_;
   std::unique_ptr<bool[]> supports_;  // (nbodies); bool[] because spans of bool need one

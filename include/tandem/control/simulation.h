@@ -10,6 +10,7 @@
 
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -97,12 +98,16 @@ class Simulation {
  private:
   Simulation(SimulationSpec spec, physics::World world);
   double MotionTime(int character, double t) const;
-  void Measure(int character, const std::vector<physics::Contact>& contacts);
+  void Measure(int character, std::span<const physics::Contact> contacts);
 
   SimulationSpec spec_;
   physics::World world_;
   std::vector<std::optional<KdController>> controllers_;
+  std::vector<physics::KinematicTrack> tracks_;
   std::vector<physics::KinematicState> targets_;
+  std::vector<physics::CharacterState> states_;  // read once after each step
+  std::vector<std::vector<bool>> touching_;      // per-step buffers of Measure
+  std::vector<std::vector<physics::ContactSide>> touched_;
   std::vector<CharacterMetrics> metrics_;
   std::vector<std::vector<bool>> was_in_contact_;
   std::vector<bool> fallen_;
@@ -119,7 +124,7 @@ anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body
 // model built from it (hinges fitted to the clip), the motion placed on the floor and in the
 // world. The controller and its parameters are left at their defaults for the caller to set.
 Result<CharacterSetup> PrepareCharacter(std::string name, const anim::Motion& capture,
-                                        const anim::BodyModelOptions& options = {},
-                                        double yaw = 0, const Vec3& offset = Vec3::Zero());
+                                        const anim::BodyModelOptions& options = {}, double yaw = 0,
+                                        const Vec3& offset = Vec3::Zero());
 
 }  // namespace tandem::control

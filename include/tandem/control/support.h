@@ -56,6 +56,29 @@ void SupportWeights(std::span<const int> parents, std::span<const bool> in_conta
                     const SupportRuleParams& params, std::span<const double> overrides,
                     std::span<double> y);
 
+// The same rule for a per-step loop: the body tree's adjacency, the scratch of its breadth-first
+// search and the powers of alpha are kept, so Weights allocates nothing.
+class SupportRule {
+ public:
+  explicit SupportRule(std::span<const int> parents);
+
+  // Eq. 8 into y (nbodies), as SupportWeights.
+  void Weights(std::span<const bool> in_contact, const SupportRuleParams& params,
+               std::span<const double> overrides, std::span<double> y);
+  // k per body into `k` (nbodies), as SupportDistances.
+  void Distances(std::span<const bool> in_contact, std::span<int> k);
+
+ private:
+  template <typename IsSource>
+  void Search(IsSource is_source, std::span<int> k);
+
+  std::vector<int> parents_;
+  std::vector<int> offsets_, neighbours_;  // adjacency, compressed rows
+  std::vector<int> queue_, k_;
+  std::vector<double> powers_;  // alpha^k for k = 0 .. nbodies
+  double powers_alpha_ = -1;
+};
+
 // First-order low-pass of per-body weights: y += (1 - exp(-dt / T)) (y_target - y), exact for
 // a piecewise-constant target. The first Update after construction or Reset takes the target
 // as is. T = 0 passes the target through.

@@ -15,6 +15,7 @@
 
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -133,11 +134,16 @@ class World {
   // Sets a character's state from body transforms and velocities; joint rotations outside the
   // model's joints (a hinge's off-axis part) are projected. Recomputes positions and contacts.
   void SetCharacterState(int character, const KinematicState& state);
+  // State reads are of the integrated state after the last Step (or the last state write); the
+  // overloads with an output reuse its storage, for the per-step loop.
   CharacterState GetCharacterState(int character) const;
+  void GetCharacterState(int character, CharacterState& out) const;
   JointState GetJointState(int character) const;
+  void GetJointState(int character, JointState& out) const;
 
-  // Kinematic playback: each step, the character is set to its kinematic target before the step
-  // and after it, so other bodies collide with it and are pushed while it is not.
+  // Kinematic playback: each step ends with the character on its kinematic target (set before
+  // the step, for the step's end time); through the step it moves with the target velocities,
+  // so other bodies collide with it and are pushed while it is not.
   void SetKinematic(int character, bool kinematic);
   bool kinematic(int character) const;
   void SetKinematicTarget(int character, const KinematicState& target);
@@ -153,7 +159,8 @@ class World {
   // 100 m/s or 200 rad/s put the character back on its kinematic target and record an event).
   void Step();
 
-  std::vector<Contact> Contacts() const;
+  // The contacts solved in the last step, with their forces (valid until the next Step).
+  std::span<const Contact> Contacts() const;
   // Events since the last call.
   std::vector<WorldEvent> TakeEvents();
 
@@ -186,5 +193,26 @@ namespace tandem::physics {
 // differences over the same samples.
 KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Motion& motion,
                                     double t, double h = 1.0 / 240.0);
+
+// SampleKinematicState at every time step, at the cost of an interpolation: the states at the
+// motion's frames are computed once each and blended between the two frames around t (positions,
+// velocities and accelerations linearly, rotations by slerp), with velocities and accelerations
+// from differences between frames. A 1 kHz loop over a 120 Hz capture then runs 3 forward
+// kinematics passes per 8 steps instead of per step. Keeps only the two frames in use.
+//
+// Usage:
+//   KinematicTrack track;
+//   each step: track.Sample(body_model, motion, t, target);
+class KinematicTrack {
+ public:
+  // Writes the state at t [s] (clamped to the clip) into `out`, reusing its storage. `model`
+  // and `motion` must be the same on every call.
+  void Sample(const anim::BodyModel& model, const anim::Motion& motion, double t,
+              KinematicState& out);
+
+ private:
+  int frame_ = -1;  // the frame in before_; after_ holds frame_ + 1
+  KinematicState before_, after_;
+};
 
 }  // namespace tandem::physics
