@@ -25,6 +25,7 @@ JointTrackerParams ScaledForStrength(const JointTrackerParams& params, double st
 }
 
 double WrapAngle(double angle) {
+  if (angle > -kPi && angle <= kPi) return angle;  // the usual case, without a division
   // remainder gives [-pi, pi]; move the -pi end over to +pi
   double r = std::remainder(angle, 2.0 * kPi);
   if (r <= -kPi) r += 2.0 * kPi;

@@ -7,10 +7,15 @@
 namespace tandem::control {
 namespace {
 
-// tanh(x) / x for x >= 0, 1 at x = 0; the series keeps full precision where the quotient would
-// lose it (tanh x / x = 1 - x^2/3 + 2x^4/15 - ...).
+// tanh(x) / x for x >= 0, 1 at x = 0. Below x = 0.1 (a spring well short of saturation, where a
+// tracking controller spends most steps) the series 1 - x^2/3 + 2x^4/15 - 17x^6/315 is exact to
+// 3e-10 relative and costs a few multiplications instead of an expm1; it also keeps full
+// precision where the quotient would lose it.
 double TanhOverX(double x) {
-  if (x < 1e-4) return 1.0 - x * x / 3.0;
+  if (x < 0.1) {
+    const double x2 = x * x;
+    return 1.0 + x2 * (-1.0 / 3.0 + x2 * (2.0 / 15.0 + x2 * (-17.0 / 315.0)));
+  }
   return std::tanh(x) / x;
 }
 

@@ -18,6 +18,17 @@ Vec3 QuatToRotationVector(const Quat& q_in) {
   const Vec3 v = q.vec();
   const double s = v.norm();
   if (s < 1e-12) return 2.0 * v / std::max(q.w(), 1e-300);  // first-order: log q ~ v / w
+  if (s < 0.1 * q.w()) {
+    // angle / s = 2 atan(z) / s with z = s / w < 0.1: the series to z^15 is exact to 1e-17
+    // relative and spares the atan2 of the many small rotations a tracking loop takes
+    const double z = s / q.w(), z2 = z * z;
+    const double atan_over_z =
+        1 +
+        z2 * (-1.0 / 3 +
+              z2 * (1.0 / 5 + z2 * (-1.0 / 7 + z2 * (1.0 / 9 + z2 * (-1.0 / 11 +
+                                                                     z2 * (1.0 / 13 - z2 / 15))))));
+    return v * (2.0 * atan_over_z / q.w());
+  }
   const double angle = 2.0 * std::atan2(s, q.w());
   return v * (angle / s);
 }

@@ -90,10 +90,16 @@ TEST(SaturatedSpring, ZeroErrorIsZeroNotNaN) {
     EXPECT_EQ(SaturatedSpring(0.0, 1e4, 1e3, 20.0, form), 0.0);
   }
   EXPECT_EQ(SpringGain(0.0, 1e4, 1e3, 20.0, SaturationForm::kBounded), 1e4);
-  // the series branch joins the closed form without a step
-  const double below = SpringGain(0.999e-5, 1e4, 1e3, 0, SaturationForm::kBounded);
-  const double above = SpringGain(1.001e-5, 1e4, 1e3, 0, SaturationForm::kBounded);
-  EXPECT_NEAR(below, above, 1e-6);
+  // the series branch (k r / k_max < 0.1) joins the closed form without a step, and matches
+  // tanh(x) / x to 1e-9 relative wherever it is used
+  const double below = SpringGain(0.99999999e-2, 1e4, 1e3, 0, SaturationForm::kBounded);
+  const double above = SpringGain(1.00000001e-2, 1e4, 1e3, 0, SaturationForm::kBounded);
+  EXPECT_NEAR(below, above, 1e-5);
+  for (double r = 1e-6; r < 1e-2; r *= 1.1) {
+    const double x = 1e4 * r / 1e3;
+    EXPECT_NEAR(SpringGain(r, 1e4, 1e3, 0, SaturationForm::kBounded) / 1e4, std::tanh(x) / x, 1e-9)
+        << r;
+  }
 }
 
 TEST(SaturatedSpring, ScalarFormIsOdd) {

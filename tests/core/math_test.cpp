@@ -20,6 +20,16 @@ TEST(MathTest, RotationVectorRoundTrip) {
   }
 }
 
+// The series branch (angles below about 0.2 rad) and atan2 agree, and round trips stay exact
+// on both sides of the switch.
+TEST(MathTest, RotationVectorSeriesMatchesAtan2) {
+  for (double angle = 1e-9; angle < 0.5; angle *= 1.05) {
+    const Vec3 v = Vec3(0.36, -0.48, 0.8) * angle;
+    const Vec3 back = QuatToRotationVector(RotationVectorToQuat(v));
+    EXPECT_LT((back - v).norm(), 1e-12 * std::max(1.0, angle)) << angle;
+  }
+}
+
 TEST(MathTest, RotationVectorTakesShortArcForNegatedQuaternion) {
   const Quat q = RotationVectorToQuat(Vec3(0.3, 0, 0));
   const Quat neg(-q.w(), -q.x(), -q.y(), -q.z());
