@@ -667,6 +667,16 @@ void BM_PartKdApply(benchmark::State& state) {
   // the loads accumulate without a step; they are cleared by the next World::Step
 }
 
+// The same call with the stable-PD joint tracker (a dense joint-space solve per step).
+void BM_PartKdApplyStablePd(benchmark::State& state) {
+  HandLoop& l = Frozen();
+  control::KdParams p = KdSupport();
+  p.tracker_kind = control::TrackerKind::kStablePd;
+  control::KdController kd(Walk().body, p);
+  const auto contacts = l.world.Contacts();
+  for (auto _ : state) kd.Apply(l.world, 0, l.target, contacts);
+}
+
 // World::Create of N characters (XML, MuJoCo's compiler, mjData), ms per world.
 void BM_WorldCreate(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -738,6 +748,7 @@ int main(int argc, char** argv) {
   Register("Part/SampleMotion+FK+BodyTransforms", BM_PartSampleFkOnce)->Unit(us);
   Register("Part/World::SetKinematicTarget", BM_PartSetKinematicTarget)->Unit(us);
   Register("Part/KdController::Apply", BM_PartKdApply)->Unit(us);
+  Register("Part/KdController::Apply/stable_pd", BM_PartKdApplyStablePd)->Unit(us);
   Register("Part/World::Create", BM_WorldCreate)
       ->Arg(1)
       ->Iterations(3)

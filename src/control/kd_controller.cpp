@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "tandem/control/stable_pd.h"
+
 namespace tandem::control {
 namespace {
 
@@ -127,6 +129,15 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
   }
   for (int b = 0; b < n; ++b) y_[b] *= gain_scale[b];
 
+  const bool stable_pd = params_.tracker_kind == TrackerKind::kStablePd;
+  if (stable_pd) {
+    world.GetJointDynamics(c, spd_.mass, spd_.bias);
+    const Eigen::Index nv = spd_.bias.size();
+    for (Eigen::VectorXd* v :
+         {&spd_.error, &spd_.velocity, &spd_.target_velocity, &spd_.kp, &spd_.kd}) {
+      v->setZero(nv);  // the free root keeps K = 0: no torque, coupling kept in M
+    }
+  }
   for (int b = 0; b < n; ++b) {
     const anim::Body& body = model.bodies[b];
     // servo at the centre of mass: the force then makes no torque about it
@@ -159,6 +170,28 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
     const Vec3 target_velocity =
         t_w.rotation.conjugate() *
         (target.angular_velocities_w[b] - target.angular_velocities_w[body.parent]);
+    if (stable_pd) {
+      // gather the joint-space problem; ApplyStablePd solves it for all joints at once
+      const int i = world.JointDofIndex(c, b);
+      const JointTrackerParams& g = tracker_[b];
+      if (body.kind == anim::BodyJointKind::kHinge) {
+        const Vec3& axis = body.hinge_axis;
+        spd_.error[i] = HingeJointError(
+            joints.hinge_angles[b],
+            HingeAngle(body.rotation_in_parent.conjugate() * target_relative, axis));
+        spd_.velocity[i] = joints.velocities[b].dot(axis);
+        spd_.target_velocity[i] = target_velocity.dot(axis);
+        spd_.kp[i] = gain_scale[b] * g.k_q;
+        spd_.kd[i] = gain_scale[b] * g.d_q;
+      } else {
+        spd_.error.segment<3>(i) = BallJointError(joints.rotations[b], target_relative);
+        spd_.velocity.segment<3>(i) = joints.velocities[b];
+        spd_.target_velocity.segment<3>(i) = target_velocity;
+        spd_.kp.segment<3>(i).setConstant(gain_scale[b] * g.k_q);
+        spd_.kd.segment<3>(i).setConstant(gain_scale[b] * g.d_q);
+      }
+      continue;
+    }
     if (body.kind == anim::BodyJointKind::kHinge) {
       const Vec3& axis = body.hinge_axis;
       const double tau =
@@ -170,6 +203,29 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
       const Vec3 tau = BallJointTorque(tracker_[b], joints.rotations[b], joints.velocities[b],
                                        target_relative, target_velocity, strength_[b]);
       world.ApplyJointTorque(c, b, gain_scale[b] * tau);
+    }
+  }
+  if (stable_pd) ApplyStablePd(world, c);
+}
+
+// Stable PD (Tan, Liu and Turk 2011) over all joints at once, then each joint clamped to its
+// strength as the PD tracker is. The prediction leaves out the Cartesian servo and contacts
+// (tau_ext = 0): they are not known in joint space before the step.
+void KdController::ApplyStablePd(physics::World& world, int c) {
+  const anim::BodyModel& model = *model_;
+  auto tau = StablePdTorques(spd_.mass, spd_.bias, spd_.error, spd_.velocity, spd_.target_velocity,
+                             Eigen::VectorXd(), spd_.kp, spd_.kd, {.dt = params_.timestep});
+  if (!tau) return;  // a broken mass matrix: the divergence guard resets the character
+  for (int b = 1; b < model.num_bodies(); ++b) {
+    const anim::Body& body = model.bodies[b];
+    const int i = world.JointDofIndex(c, b);
+    if (body.kind == anim::BodyJointKind::kHinge) {
+      const double t = std::clamp((*tau)[i], -strength_[b], strength_[b]);
+      world.ApplyJointTorque(c, b, t * body.hinge_axis);
+    } else {
+      Vec3 t = tau->segment<3>(i);
+      if (t.norm() > strength_[b]) t *= strength_[b] / t.norm();
+      world.ApplyJointTorque(c, b, t);
     }
   }
 }

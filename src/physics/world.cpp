@@ -509,6 +509,34 @@ void World::GetJointState(int c, JointState& js) const {
   }
 }
 
+void World::GetJointDynamics(int c, Eigen::MatrixXd& mass, Eigen::VectorXd& bias) const {
+  const mjModel* m = impl_->m();
+  const mjData* d = impl_->d();
+  const CharacterIds& ids = impl_->characters[c];
+  const anim::BodyModel& bm = impl_->spec.characters[c].body;
+  int nv = 0;
+  for (const anim::Body& b : bm.bodies) nv += VelocitySize(b.kind);
+  const int first = ids.dof[0];  // a character is one tree: its dofs are consecutive
+  mass.setZero(nv, nv);
+  bias.resize(nv);
+  // qM holds, for each dof i, M(i, j) for j = i and then up its chain of parent dofs
+  for (int i = 0; i < nv; ++i) {
+    int adr = m->dof_Madr[first + i];
+    for (int j = first + i; j >= 0; j = m->dof_parentid[j]) {
+      TANDEM_ASSERT(j >= first, "a character's dofs form one tree");
+      const double v = d->qM[adr++];
+      mass(i, j - first) = v;
+      mass(j - first, i) = v;
+    }
+    bias[i] = d->qfrc_bias[first + i] - d->qfrc_passive[first + i];
+  }
+}
+
+int World::JointDofIndex(int c, int body) const {
+  const CharacterIds& ids = impl_->characters[c];
+  return ids.dof[body] - ids.dof[0];
+}
+
 void World::SetKinematic(int c, bool kinematic) { impl_->characters[c].kinematic = kinematic; }
 bool World::kinematic(int c) const { return impl_->characters[c].kinematic; }
 void World::SetKinematicTarget(int c, const KinematicState& target) {

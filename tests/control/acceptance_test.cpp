@@ -168,6 +168,35 @@ TEST(SupportRuleTest, WithoutHitResponseTheChestBarelyMoves) {
   EXPECT_LT(f.deflection, 0.03);
 }
 
+// Stable PD in the composed controller: joint tracking alone (y = 0, 0.5 s of a walk) with the
+// joint gains scaled up 20x. Explicit PD chatters at those gains (the strength clamp keeps it
+// from diverging outright); stable PD tracks better than at the default gains.
+RunFigures JointTrackingWithGains(TrackerKind kind, double gain_scale) {
+  CharacterSetup setup = Capture("bandai2_walk_normal");
+  setup.kd.fixed_y = 0.0;
+  setup.kd.tracker_kind = kind;
+  setup.kd.tracker.k_q *= gain_scale;
+  setup.kd.tracker.d_q *= gain_scale;
+  Simulation sim = Make(std::move(setup));
+  return Simulate(sim, 0.5);
+}
+
+TEST(StablePdTest, HoldsJointGainsThatExplicitPdCannot) {
+  const RunFigures pd = JointTrackingWithGains(TrackerKind::kPd, 1.0);
+  const RunFigures pd_stiff = JointTrackingWithGains(TrackerKind::kPd, 20.0);
+  const RunFigures spd = JointTrackingWithGains(TrackerKind::kStablePd, 1.0);
+  const RunFigures spd_stiff = JointTrackingWithGains(TrackerKind::kStablePd, 20.0);
+  RecordProperty("pd_max_cm", std::to_string(100 * pd.max));
+  RecordProperty("pd_stiff_max_cm", std::to_string(100 * pd_stiff.max));
+  RecordProperty("spd_max_cm", std::to_string(100 * spd.max));
+  RecordProperty("spd_stiff_max_cm", std::to_string(100 * spd_stiff.max));
+  // measured: explicit 8.3 cm -> 40 cm when stiffened; stable 3.3 cm -> 1.4 cm
+  EXPECT_GT(pd_stiff.max, 2 * pd.max);
+  EXPECT_LT(spd_stiff.max, spd.max);
+  EXPECT_LT(spd_stiff.max, 0.03);
+  EXPECT_EQ(spd_stiff.divergences, 0);
+}
+
 // Randomised scenes within the documented ranges: no crash, nothing non-finite, every
 // divergence caught and reported.
 TEST(RandomSceneTest, ThousandScenesStayFinite) {

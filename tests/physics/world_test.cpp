@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+
 #include "mocap_data.h"
 #include "tandem/anim/kinematics.h"
 #include "tandem/io/bvh.h"
@@ -151,6 +153,48 @@ TEST(WorldTest, BodyLoadsChangeMomentumAsNewtonSays) {
   // loads last one step
   const CharacterState later = (f.world.Step(), f.world.GetCharacterState(0));
   EXPECT_LT((later.linear_momentum - after.linear_momentum).norm(), 1e-6);
+}
+
+// The joint-space dynamics the world reports predict what a step does: with the body in free
+// flight and no other load, a joint torque tau changes the joint velocities by dt M^-1 tau.
+TEST(WorldTest, JointDynamicsPredictTheStep) {
+  Floating f = MakeFloating();
+  const anim::BodyModel& body = f.cap.body;
+  Eigen::MatrixXd mass;
+  Eigen::VectorXd bias;
+  f.world.GetJointDynamics(0, mass, bias);
+  ASSERT_EQ(mass.rows(), mass.cols());
+  EXPECT_LT((mass - mass.transpose()).norm(), 1e-12);
+  EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(mass).info(), Eigen::Success);
+  EXPECT_LT(bias.norm(), 1e-9);  // no gravity, no spin, no damping
+
+  const int elbow = body.segment_to_body[static_cast<int>(anim::Segment::kForearmLeft)];
+  const int hip = body.segment_to_body[static_cast<int>(anim::Segment::kThighRight)];
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(mass.rows());
+  tau[f.world.JointDofIndex(0, elbow)] = 2.0;
+  tau.segment<3>(f.world.JointDofIndex(0, hip)) = Vec3(5, -3, 1);
+  const auto joint_velocities = [&] {
+    const JointState js = f.world.GetJointState(0);
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(mass.rows());
+    for (int b = 1; b < body.num_bodies(); ++b) {
+      const int i = f.world.JointDofIndex(0, b);
+      if (body.bodies[b].kind == anim::BodyJointKind::kHinge) {
+        v[i] = js.velocities[b].dot(body.bodies[b].hinge_axis);
+      } else {
+        v.segment<3>(i) = js.velocities[b];
+      }
+    }
+    return v;
+  };
+  const Eigen::VectorXd before = joint_velocities();
+  f.world.ApplyJointTorque(0, elbow, 2.0 * body.bodies[elbow].hinge_axis);
+  f.world.ApplyJointTorque(0, hip, Vec3(5, -3, 1));
+  f.world.Step();
+  const Eigen::VectorXd predicted = f.world.spec().timestep * mass.ldlt().solve(tau);
+  const Eigen::VectorXd dv = (joint_velocities() - before).tail(mass.rows() - 6);
+  EXPECT_LT((dv - predicted.tail(mass.rows() - 6)).norm(), 1e-6 * predicted.norm())
+      << dv.transpose() << "\n"
+      << predicted.tail(mass.rows() - 6).transpose();
 }
 
 // The per-frame track equals the capture's frames at frame times and moves smoothly between.

@@ -9,6 +9,7 @@
 //   each step: kd.Apply(world, c, target, contacts);  world.Step();
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <optional>
 #include <span>
@@ -101,6 +102,12 @@ class KdController {
   std::vector<double> impulses_;   // (nbodies) [N s] received from hits this step
   physics::CharacterState state_;  // buffers of the per-step state reads
   physics::JointState joints_;
+  // stable PD (tracker_kind kStablePd): the joint-space problem of one step
+  struct StablePdBuffers {
+    Eigen::MatrixXd mass;
+    Eigen::VectorXd bias, error, velocity, target_velocity, kp, kd;
+  } spd_;
+  void ApplyStablePd(physics::World& world, int character);
   std::vector<double> y_;
   std::vector<double> y_target_;
   std::unique_ptr<bool[]> supports_;  // (nbodies); bool[] because spans of bool need one

@@ -140,6 +140,13 @@ class World {
   void GetCharacterState(int character, CharacterState& out) const;
   JointState GetJointState(int character) const;
   void GetJointState(int character, JointState& out) const;
+  // The character's joint-space dynamics now: the mass matrix M (nv x nv) and the bias C (nv,
+  // Coriolis, centrifugal, gravity and passive) of M q_ddot + C = tau, in the order of its
+  // dofs: the free root's 6 (linear world, angular local), then each body's joint (a ball's 3 in
+  // the child frame, a hinge's 1), bodies in model order. For stable PD (control/stable_pd.h).
+  void GetJointDynamics(int character, Eigen::MatrixXd& mass, Eigen::VectorXd& bias) const;
+  // Where a body's joint dofs start in that order.
+  int JointDofIndex(int character, int body) const;
 
   // Kinematic playback: each step ends with the character on its kinematic target (set before
   // the step, for the step's end time); through the step it moves with the target velocities,
