@@ -45,3 +45,6 @@ tandem_add_test(control_test SOURCES control/saturation_test.cpp control/cartesi
 # The physics/KD acceptance figures on whole captures (the slowest suite: a few minutes).
 tandem_add_test(control_acceptance_test SOURCES control/acceptance_test.cpp
   LIBS tandem::control tandem::io)
+
+tandem_add_test(models_test SOURCES models/cart_pendulum_test.cpp models/lqr_test.cpp
+  LIBS tandem::models)
