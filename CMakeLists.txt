@@ -30,6 +30,7 @@ add_subdirectory(src/io)
 add_subdirectory(src/control)
 add_subdirectory(src/physics)
 add_subdirectory(src/models)
+add_subdirectory(src/cipc)
 add_subdirectory(apps)
 
 if(TANDEM_BUILD_TESTS)

@@ -1,0 +1,4 @@
+tandem_add_library(cipc
+  SOURCES capture.cpp interaction.cpp cipc.cpp
+  PUBLIC_LIBS tandem::models tandem::anim tandem::core
+  PRIVATE_LIBS fmt::fmt)
