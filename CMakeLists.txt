@@ -23,6 +23,8 @@ find_package(TinyGLTF REQUIRED)
 find_package(tomlplusplus 3 REQUIRED)
 # Debian's MuJoCo config names /usr/include/libqhull_r: libqhull-dev must be installed
 find_package(mujoco 2.2 REQUIRED)
+# the CIPC fit (Eq. 6) is a nonlinear least-squares problem: docs/cipc.md says why Ceres
+find_package(Ceres 2.1 REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/anim)

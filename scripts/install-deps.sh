@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libassimp-dev
   libmujoco-dev libqhull-dev
+  libceres-dev
 )
 
 missing=()

@@ -49,5 +49,5 @@ tandem_add_test(control_acceptance_test SOURCES control/acceptance_test.cpp
 tandem_add_test(models_test SOURCES models/cart_pendulum_test.cpp models/lqr_test.cpp
   LIBS tandem::models)
 
-tandem_add_test(cipc_test SOURCES cipc/cipc_test.cpp cipc/capture_test.cpp
+tandem_add_test(cipc_test SOURCES cipc/cipc_test.cpp cipc/capture_test.cpp cipc/fit_test.cpp
   LIBS tandem::cipc tandem::io)

@@ -22,9 +22,12 @@ LocalFrame MakeLocalFrame(const Vec2& self, const Vec2& other,
 
 // Gains of Eqs. 4-5, shared by both characters.
 struct InteractionGains {
-  double distance = 1.0;    // k1 [1/s] > 0: distance error feedback along v_f
-  double angular = 0.5;     // k3 [m] > 0: angular velocity error feedback along v_l
-  double min_radius = 0.1;  // [m] lower bound of r = d/2, so θ̇ stays finite when close
+  double distance = 1.0;  // k1 [1/s] > 0: distance error feedback along v_f
+  double angular = 0.5;   // k3 [m] > 0: angular velocity error feedback along v_l
+  // [m] lower bound of r = d/2 in θ̇ = (v · v_l) / r. Close partners (salsa: 0.26 m) would
+  // otherwise feed the pendulum's own lateral velocity back into its reference with a gain k3/r
+  // near 4, where the LQR loop has almost no margin left (unstable from about 6)
+  double min_radius = 0.4;
   // [m/s] bound on |x̂̇|: a large distance error must not ask a pendulum to lean so far that it
   // falls (the LQR is linear); human COMs stay well below it
   double max_speed = 2.5;
