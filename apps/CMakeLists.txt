@@ -2,3 +2,6 @@ add_executable(tandem main.cpp cmd_info.cpp cmd_convert.cpp cmd_model.cpp cmd_ru
 target_link_libraries(tandem PRIVATE tandem::control tandem::physics tandem::io tandem::anim tandem::core CLI11::CLI11
                       nlohmann_json::nlohmann_json fmt::fmt tandem_build_flags)
 target_include_directories(tandem PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# tandem cipc (issue 6)
+target_sources(tandem PRIVATE cmd_cipc.cpp)
+target_link_libraries(tandem PRIVATE tandem::cipc)

@@ -17,6 +17,8 @@ CommandRunner AddConvertCommand(CLI::App& app);
 CommandRunner AddModelCommand(CLI::App& app);
 // Adds `tandem run` and returns what runs it.
 CommandRunner AddRunCommand(CLI::App& app);
+// Adds `tandem cipc analyze` and returns what runs it.
+CommandRunner AddCipcCommand(CLI::App& app);
 
 // Prints "tandem: <message>" on stderr and returns exit code 1.
 int Fail(const std::string& message);
