@@ -2,6 +2,8 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -28,8 +30,8 @@ nlohmann::json Points(const std::vector<cipc::Vec2>& points) {
   return out;
 }
 
-// The file `tandem cipc synth` reads: the CIPC, its keyframes, the reference coupled pendulum
-// trajectory and the fit figures (docs/cipc.md, "model.json").
+// The analysis result for synthesis (`tandem cipc synth`, not written yet): the CIPC, its
+// keyframes, the reference coupled pendulum trajectory and the fit figures (docs/cipc.md).
 nlohmann::json ModelJson(const cipc::PairCapture& capture, const cipc::CipcFit& fit,
                          const cipc::FitOptions& options, double mass) {
   nlohmann::json pendulums = nlohmann::json::array();
