@@ -23,12 +23,16 @@ find_package(TinyGLTF REQUIRED)
 find_package(tomlplusplus 3 REQUIRED)
 # Debian's MuJoCo config names /usr/include/libqhull_r: libqhull-dev must be installed
 find_package(mujoco 2.2 REQUIRED)
+# the CIPC fit (Eq. 6) is a nonlinear least-squares problem: docs/cipc.md says why Ceres
+find_package(Ceres 2.1 REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/anim)
 add_subdirectory(src/io)
 add_subdirectory(src/control)
 add_subdirectory(src/physics)
+add_subdirectory(src/models)
+add_subdirectory(src/cipc)
 add_subdirectory(apps)
 
 if(TANDEM_BUILD_TESTS)
