@@ -29,6 +29,7 @@ add_subdirectory(src/anim)
 add_subdirectory(src/io)
 add_subdirectory(src/control)
 add_subdirectory(src/physics)
+add_subdirectory(src/recognition)
 add_subdirectory(apps)
 
 if(TANDEM_BUILD_TESTS)
