@@ -7,6 +7,7 @@
 #include <limits>
 #include <set>
 
+#include "internal/hold.h"
 #include "tandem/core/assert.h"
 
 namespace tandem::recognition {
@@ -268,6 +269,7 @@ struct Recognizer::Impl {
   std::vector<double> smoothed;  // E_t per action
   std::vector<double> ratios;    // E_t / tau per action
   bool started = false;
+  internal::Hold hold;
   Eigen::VectorXd centred = Eigen::VectorXd(kFeatureSize);
   Eigen::VectorXd u = Eigen::VectorXd(kFeatureSize);
 
@@ -284,6 +286,8 @@ Result<Recognizer> Recognizer::Create(const RecognizerModel& model) {
   if (!model.options.Validate()) return Error{what, "options", "recognizer options out of range"};
   auto impl = std::make_unique<Impl>();
   impl->alpha = model.options.alpha;
+  impl->hold.frames =
+      std::max(1, static_cast<int>(std::lround(model.options.hold * model.features.frame_rate)));
   for (std::size_t k = 0; k < model.actions.size(); ++k) {
     const ActionModel& a = model.actions[k];
     const std::string where = "actions[" + std::to_string(k) + "] (" + a.name + ")";
@@ -329,17 +333,17 @@ Recognition Recognizer::Step(std::span<const double> w, EffectorMask free) {
   if (free == 0) {
     // every effector constrained: nothing to compare, and E_t keeps its last value
     std::fill(s.ratios.begin(), s.ratios.end(), kInf);
-    return out;
+    return s.hold.Apply(out);
   }
-  double best_ratio = 1.0;
+  double best_e = kInf;
   for (int k = 0; k < num_actions(); ++k) {
     const Subspace& sub = s.At(k, free);
     int frame = 0;
     const double e = FrameError(sub, w, s.centred, s.u, &frame);
     s.smoothed[k] = s.started ? s.alpha * e + (1 - s.alpha) * s.smoothed[k] : e;  // Eq. 4
     s.ratios[k] = s.smoothed[k] / sub.threshold;
-    if (s.ratios[k] < best_ratio) {
-      best_ratio = s.ratios[k];
+    if (s.ratios[k] < 1.0 && s.smoothed[k] < best_e) {
+      best_e = s.smoothed[k];
       out.action = k;
       out.confidence = 1.0 - s.ratios[k];
       out.example_frame = frame;
@@ -348,13 +352,14 @@ Recognition Recognizer::Step(std::span<const double> w, EffectorMask free) {
     }
   }
   s.started = true;
-  return out;
+  return s.hold.Apply(out);
 }
 
 void Recognizer::Reset() {
   std::fill(impl_->smoothed.begin(), impl_->smoothed.end(), 0.0);
   std::fill(impl_->ratios.begin(), impl_->ratios.end(), kInf);
   impl_->started = false;
+  impl_->hold.Reset();
 }
 
 int Recognizer::num_actions() const { return static_cast<int>(impl_->names.size()); }

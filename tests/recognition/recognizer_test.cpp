@@ -6,6 +6,7 @@
 
 #include "mocap_data.h"
 #include "tandem/io/bvh.h"
+#include "tandem/recognition/dtw.h"
 
 namespace tandem::recognition {
 namespace {
@@ -162,6 +163,24 @@ TEST_F(RecognizerTest, NoFreeEffectorRecognizesNothing) {
   ASSERT_TRUE(recognizer.ok());
   const Recognition r = recognizer->Step(wave_->frame(wave_->num_frames / 2), 0);
   EXPECT_EQ(r.action, -1);
+}
+
+TEST_F(RecognizerTest, DtwBaselineRecognizesTheExampleAndNotStandingStill) {
+  auto dtw = DtwRecognizer::Create(Train());
+  ASSERT_TRUE(dtw.ok()) << dtw.error().message();
+  int as_raise = 0;
+  const auto out = RecognizeTrack(*dtw, *raise_);
+  for (const Recognition& r : out) as_raise += r.action == 1;
+  EXPECT_GT(as_raise, 0.3 * raise_->num_frames);
+  for (const Recognition& r : RecognizeTrack(*dtw, StandStill(*wave_, 60))) {
+    EXPECT_EQ(r.action, -1);
+  }
+}
+
+TEST_F(RecognizerTest, DtwRejectsWhatThePcaRecognizerRejects) {
+  RecognizerModel model = Train();
+  model.actions[0].example.resize(10);
+  EXPECT_FALSE(DtwRecognizer::Create(model).ok());
 }
 
 }  // namespace

@@ -18,7 +18,8 @@
 // trajectory as the m-component model sees it, and gives the matched phase i for free. Dividing
 // by the example's total variance over D makes scores of different actions and effector sets
 // comparable. Action k is recognized when E_t < tau_k(D), the calibrated threshold; of several,
-// the one with the smallest E_t / tau_k wins. docs/recognition.md gives the threshold rule.
+// the one with the smallest E_t wins (the nearest example), once it has been the winner for
+// RecognizerOptions::hold. docs/recognition.md gives the threshold rule.
 //
 // Usage:
 //   auto model = TrainRecognizer(examples, negatives, options);      // offline
@@ -52,6 +53,10 @@ struct RecognizerOptions {
   // > 0: tau_k(D) is at most this share of the smallest squared distance (over D) from a learnt
   // example frame to the rest pose, so standing still is never recognized
   double rest_share = 0.8;
+  // [s] >= 0: an action is reported once it has been the best match under its threshold for
+  // this long without a break (one frame at least), so a resemblance of a frame or two is not an
+  // onset; it delays every detection by as much
+  double hold = 0.2;
 
   [[nodiscard]] bool Validate() const;
 };

@@ -1,0 +1,78 @@
+#include "tandem/recognition/model_json.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace tandem::recognition {
+namespace {
+
+RecognizerModel SmallModel() {
+  RecognizerModel model;
+  ActionModel a;
+  a.name = "wave";
+  a.source_frames = 5;
+  a.num_frames = 3;
+  a.frames = {0, 2, 4};
+  a.free = {7, 7, 31};
+  for (int i = 0; i < 3 * kFeatureSize; ++i) a.example.push_back(0.01 * i);
+  for (int m = 0; m < kNumMasks; ++m) a.threshold[m] = 0.1 + m;
+  model.actions.push_back(a);
+  return model;
+}
+
+TEST(ModelJsonTest, RoundTripsExactly) {
+  const RecognizerModel model = SmallModel();
+  auto back = ModelFromJson(ModelToJson(model), "m.json");
+  ASSERT_TRUE(back.ok()) << back.error().message();
+  ASSERT_EQ(back->actions.size(), 1u);
+  const ActionModel& a = back->actions[0];
+  EXPECT_EQ(a.name, "wave");
+  EXPECT_EQ(a.num_frames, 3);
+  EXPECT_EQ(a.frames, model.actions[0].frames);
+  EXPECT_EQ(a.free, model.actions[0].free);
+  EXPECT_EQ(a.example, model.actions[0].example);  // bit-exact doubles
+  EXPECT_EQ(a.threshold, model.actions[0].threshold);
+  EXPECT_EQ(back->options.alpha, model.options.alpha);
+  EXPECT_EQ(back->features.velocity_scale, model.features.velocity_scale);
+}
+
+TEST(ModelJsonTest, ErrorsNameTheField) {
+  const auto expect = [](const nlohmann::json& j, const std::string& where_part) {
+    auto m = ModelFromJson(j.dump(), "m.json");
+    ASSERT_FALSE(m.ok()) << where_part;
+    EXPECT_NE(m.error().where.find(where_part), std::string::npos)
+        << m.error().where << " / " << m.error().why;
+  };
+  const nlohmann::json good = nlohmann::json::parse(ModelToJson(SmallModel()));
+  nlohmann::json j = good;
+  j["version"] = 2;
+  expect(j, "version");
+  j = good;
+  j.erase("features");
+  expect(j, "features");
+  j = good;
+  j["options"]["variance_share"] = 2.0;
+  expect(j, "options");
+  j = good;
+  j["actions"][0]["threshold"].erase(0);
+  expect(j, "actions[0].threshold");
+  j = good;
+  j["actions"][0]["free"].push_back(7);
+  expect(j, "actions[0].free");
+  j = good;
+  j["actions"][0]["name"] = 3;
+  expect(j, "actions[0].name");
+  j = good;
+  j["actions"][0]["frames"] = "x";
+  expect(j, "actions[0]");
+  j = good;
+  j["actions"] = nlohmann::json::array();
+  expect(j, "actions");
+  auto junk = ModelFromJson("[1, 2", "m.json");
+  ASSERT_FALSE(junk.ok());
+  EXPECT_EQ(junk.error().where, "m.json");
+}
+
+}  // namespace
+}  // namespace tandem::recognition
