@@ -18,6 +18,9 @@ CommandRunner AddModelCommand(CLI::App& app);
 // Adds `tandem run` and returns what runs it.
 CommandRunner AddRunCommand(CLI::App& app);
 
+// Adds `tandem recognize train|run|eval` and returns what runs it.
+CommandRunner AddRecognizeCommand(CLI::App& app);
+
 // Prints "tandem: <message>" on stderr and returns exit code 1.
 int Fail(const std::string& message);
 

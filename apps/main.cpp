@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   add(AddConvertCommand(app));
   add(AddModelCommand(app));
   add(AddRunCommand(app));
+  add(AddRecognizeCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -48,4 +48,11 @@ tandem_add_test(control_acceptance_test SOURCES control/acceptance_test.cpp
 
 tandem_add_test(recognition_test
   SOURCES recognition/features_test.cpp recognition/recognizer_test.cpp
-  LIBS tandem::recognition tandem::io)
+          recognition/evaluation_test.cpp recognition/model_json_test.cpp
+  LIBS tandem::recognition tandem::io nlohmann_json::nlohmann_json)
+
+# tandem recognize end to end, and issue 5's acceptance figures (bounds in docs/recognition.md)
+tandem_add_test(recognize_cli_test SOURCES apps/recognize_cli_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(recognize_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
+add_dependencies(recognize_cli_test tandem)

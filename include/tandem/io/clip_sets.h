@@ -1,0 +1,35 @@
+// The TOML files of `tandem recognize`: ACTIONS.toml ([[action]] tables: name, clip, start,
+// end) and TEST.toml ([[segment]] tables: clip, action, start, end). Clip paths are relative to
+// the TOML file; times are seconds in the clip. Errors name file:line:column and the field.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tandem/core/error.h"
+
+namespace tandem::io {
+
+// One [[action]] or [[segment]] table.
+struct ClipSegmentSpec {
+  std::string label;            // action name ("none" allowed only in segments)
+  std::filesystem::path clip;   // resolved against the TOML file's folder
+  std::optional<double> start;  // [s] >= 0
+  std::optional<double> end;    // [s] > start
+  std::string where;            // "file:line:column" of the table, for later errors
+};
+
+// Reads ACTIONS.toml: at least one [[action]] with a unique `name` and a `clip`.
+Result<std::vector<ClipSegmentSpec>> ReadActionSet(const std::filesystem::path& file);
+Result<std::vector<ClipSegmentSpec>> ParseActionSet(std::string_view text,
+                                                    const std::filesystem::path& file);
+
+// Reads TEST.toml: at least one [[segment]] with a `clip` and an `action` (a name or "none").
+Result<std::vector<ClipSegmentSpec>> ReadSegmentSet(const std::filesystem::path& file);
+Result<std::vector<ClipSegmentSpec>> ParseSegmentSet(std::string_view text,
+                                                     const std::filesystem::path& file);
+
+}  // namespace tandem::io

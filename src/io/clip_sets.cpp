@@ -1,0 +1,131 @@
+#include "tandem/io/clip_sets.h"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <set>
+
+#include "tandem/io/file.h"
+
+namespace tandem::io {
+namespace {
+
+constexpr std::size_t kMaxBytes = std::size_t{4} << 20;
+
+// The one table kind both files hold: `key` is "action" or "segment".
+Result<std::vector<ClipSegmentSpec>> Parse(std::string_view text, const std::filesystem::path& file,
+                                           std::string_view key, std::string_view label_key) {
+  const std::string what = fmt::format("cannot read {} list", key);
+  const std::string name = file.string();
+  const auto at = [&](const toml::source_region& where, std::string why) {
+    return MakeFileError(what, name, static_cast<int>(where.begin.line),
+                         static_cast<int>(where.begin.column), std::move(why));
+  };
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    return at(e.source(), std::string(e.description()));
+  }
+  for (const auto& [k, v] : root) {
+    if (k.str() != key) {
+      return at(k.source(), fmt::format("unknown key '{}' (write [[{}]] tables)", k.str(), key));
+    }
+  }
+  const toml::array* array = root[key].as_array();
+  if (!array || array->empty()) {
+    return MakeFileError(what, name, 0, 0, fmt::format("no [[{}]] tables", key));
+  }
+  std::vector<ClipSegmentSpec> out;
+  std::set<std::string> labels;
+  const std::filesystem::path folder = file.parent_path();
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    const toml::table* table = array->get(i)->as_table();
+    const std::string path = fmt::format("{}[{}]", key, i);
+    if (!table) return at(array->get(i)->source(), path + " must be a table");
+    ClipSegmentSpec spec;
+    spec.where =
+        fmt::format("{}:{}:{}", name, table->source().begin.line, table->source().begin.column);
+    for (const auto& [k, v] : *table) {
+      const std::string_view ks = k.str();
+      if (ks != label_key && ks != "clip" && ks != "start" && ks != "end") {
+        return at(k.source(), fmt::format("unknown key '{}' in {} (known: {}, clip, start, end)",
+                                          ks, path, label_key));
+      }
+    }
+    for (std::string_view text_key : {label_key, std::string_view("clip")}) {
+      const toml::node* node = table->get(text_key);
+      if (!node) return at(table->source(), fmt::format("{}.{} is missing", path, text_key));
+      if (!node->is_string() || node->as_string()->get().empty()) {
+        return at(node->source(), fmt::format("{}.{} must be a non-empty string", path, text_key));
+      }
+      const std::string& value = node->as_string()->get();
+      if (text_key == "clip") {
+        spec.clip = std::filesystem::path(value).is_absolute() ? std::filesystem::path(value)
+                                                               : folder / value;
+      } else {
+        spec.label = value;
+      }
+    }
+    if (key == "action") {
+      if (spec.label == "none") {
+        return at(table->get(label_key)->source(),
+                  fmt::format("{}.name 'none' is reserved for segments without an action", path));
+      }
+      if (!labels.insert(spec.label).second) {
+        return at(table->get(label_key)->source(),
+                  fmt::format("{}.name '{}' is used twice", path, spec.label));
+      }
+    }
+    for (std::string_view time_key : {"start", "end"}) {
+      const toml::node* node = table->get(time_key);
+      if (!node) continue;
+      double value = 0;
+      if (const auto* integer = node->as_integer()) {
+        value = static_cast<double>(integer->get());
+      } else if (const auto* floating = node->as_floating_point()) {
+        value = floating->get();
+      } else {
+        return at(node->source(), fmt::format("{}.{} must be a number of seconds", path, time_key));
+      }
+      if (!(value >= 0) || !std::isfinite(value)) {
+        return at(node->source(),
+                  fmt::format("{}.{} must be >= 0 s, got {}", path, time_key, value));
+      }
+      (time_key == "start" ? spec.start : spec.end) = value;
+    }
+    if (spec.start && spec.end && !(*spec.end > *spec.start)) {
+      return at(table->get("end")->source(), fmt::format("{}.end ({} s) must be after start ({} s)",
+                                                         path, *spec.end, *spec.start));
+    }
+    out.push_back(std::move(spec));
+  }
+  return out;
+}
+
+Result<std::vector<ClipSegmentSpec>> Read(const std::filesystem::path& file, std::string_view key,
+                                          std::string_view label_key) {
+  auto text = ReadFile(file, kMaxBytes);
+  if (!text) return text.error();
+  return Parse(*text, file, key, label_key);
+}
+
+}  // namespace
+
+Result<std::vector<ClipSegmentSpec>> ParseActionSet(std::string_view text,
+                                                    const std::filesystem::path& file) {
+  return Parse(text, file, "action", "name");
+}
+Result<std::vector<ClipSegmentSpec>> ReadActionSet(const std::filesystem::path& file) {
+  return Read(file, "action", "name");
+}
+Result<std::vector<ClipSegmentSpec>> ParseSegmentSet(std::string_view text,
+                                                     const std::filesystem::path& file) {
+  return Parse(text, file, "segment", "action");
+}
+Result<std::vector<ClipSegmentSpec>> ReadSegmentSet(const std::filesystem::path& file) {
+  return Read(file, "segment", "action");
+}
+
+}  // namespace tandem::io
