@@ -20,3 +20,10 @@ target_compile_definitions(physics_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PR
 target_link_libraries(physics_bench PRIVATE tandem::control tandem::physics tandem::io tandem::anim
                       tandem::core benchmark::benchmark mujoco::mujoco fmt::fmt Threads::Threads
                       tandem_build_flags)
+
+# recognition_bench: per-frame cost of the PCA recognizer and the DTW baseline, 10 actions.
+add_executable(recognition_bench recognition_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
+target_include_directories(recognition_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(recognition_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_link_libraries(recognition_bench PRIVATE tandem::recognition tandem::io benchmark::benchmark
+                      tandem_build_flags)
