@@ -220,6 +220,26 @@ int RunEval(const RecognizeArgs& args) {
     j["median_latency_fraction"] = ev.median_latency_fraction;
     j["latency_fractions"] = ev.latency_fractions;
     j["labels"] = labels;
+    // per segment: what was named first, and when the right action was first named
+    for (std::size_t i = 0; i < outcomes.size(); ++i) {
+      const auto& o = outcomes[i];
+      int first_named = -1;
+      int first_right = -1;
+      for (std::size_t f = 0; f < o.frames.size(); ++f) {
+        const int a = o.frames[f].action;
+        if (a >= 0 && first_named < 0) first_named = a;
+        if (a >= 0 && a == o.truth && first_right < 0) first_right = static_cast<int>(f);
+      }
+      j["per_segment"].push_back(
+          {{"clip", (*specs)[i].clip.filename().string()},
+           {"truth", o.truth < 0 ? "none" : labels[o.truth]},
+           {"first_recognized", first_named < 0 ? "none" : labels[first_named]},
+           {"detected", first_right >= 0},
+           {"latency_fraction",
+            first_right >= 0 && o.frames.size() > 1
+                ? nlohmann::json(static_cast<double>(first_right) / (o.frames.size() - 1))
+                : nlohmann::json(nullptr)}});
+    }
     j["confusion"] = ev.confusion;
     std::printf("%s\n", j.dump(2).c_str());
     return 0;

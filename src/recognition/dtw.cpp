@@ -70,7 +70,7 @@ Recognition DtwRecognizer::Step(std::span<const double> w, EffectorMask free) {
     if (!(free & (1u << e))) continue;
     for (int i = 0; i < kValuesPerEffector; ++i) idx[d++] = e * kValuesPerEffector + i;
   }
-  double best_cost = kInf;
+  double best_ratio = 1.0;  // score / tau_k: under 1 is recognized, the smallest wins
   for (std::size_t k = 0; k < impl_->actions.size(); ++k) {
     Impl::Action& a = impl_->actions[k];
     double best = kInf;
@@ -107,8 +107,8 @@ Recognition DtwRecognizer::Step(std::span<const double> w, EffectorMask free) {
     std::swap(a.cost, a.next_cost);
     std::swap(a.length, a.next_length);
     const double ratio = best / a.threshold[free];
-    if (ratio < 1.0 && best < best_cost) {
-      best_cost = best;
+    if (ratio < best_ratio) {
+      best_ratio = ratio;
       out.action = static_cast<int>(k);
       out.confidence = 1.0 - ratio;
       out.example_frame = a.frames[best_frame];

@@ -335,15 +335,15 @@ Recognition Recognizer::Step(std::span<const double> w, EffectorMask free) {
     std::fill(s.ratios.begin(), s.ratios.end(), kInf);
     return s.hold.Apply(out);
   }
-  double best_e = kInf;
+  double best_ratio = 1.0;  // E_t / tau_k: under 1 is recognized, the smallest wins
   for (int k = 0; k < num_actions(); ++k) {
     const Subspace& sub = s.At(k, free);
     int frame = 0;
     const double e = FrameError(sub, w, s.centred, s.u, &frame);
     s.smoothed[k] = s.started ? s.alpha * e + (1 - s.alpha) * s.smoothed[k] : e;  // Eq. 4
     s.ratios[k] = s.smoothed[k] / sub.threshold;
-    if (s.ratios[k] < 1.0 && s.smoothed[k] < best_e) {
-      best_e = s.smoothed[k];
+    if (s.ratios[k] < best_ratio) {
+      best_ratio = s.ratios[k];
       out.action = k;
       out.confidence = 1.0 - s.ratios[k];
       out.example_frame = frame;

@@ -9,7 +9,7 @@
 // with c the squared feature distance over the performer's free effectors D_t. The score of
 // action k is the mean step cost C / L of the best warping path ending at t at an example frame
 // past min_prefix of the example (so it can fire before the action ends); it is recognized when
-// that is below tau_k(D_t), and of those the lowest score wins (nearest neighbour).
+// that is below tau_k(D_t), and the lowest score / tau_k wins (nearest neighbour).
 #pragma once
 
 #include <memory>

@@ -18,7 +18,7 @@
 // trajectory as the m-component model sees it, and gives the matched phase i for free. Dividing
 // by the example's total variance over D makes scores of different actions and effector sets
 // comparable. Action k is recognized when E_t < tau_k(D), the calibrated threshold; of several,
-// the one with the smallest E_t wins (the nearest example), once it has been the winner for
+// the one with the smallest E_t / tau_k wins, once it has been the winner for
 // RecognizerOptions::hold. docs/recognition.md gives the threshold rule.
 //
 // Usage:
