@@ -40,7 +40,7 @@ add_test(NAME module_layering
 
 tandem_add_test(physics_test SOURCES physics/world_test.cpp
   LIBS tandem::physics tandem::io)
-tandem_add_test(control_test SOURCES control/saturation_test.cpp control/cartesian_servo_test.cpp control/joint_tracker_test.cpp control/stable_pd_test.cpp control/support_test.cpp LIBS tandem::control)
+tandem_add_test(control_test SOURCES control/saturation_test.cpp control/cartesian_servo_test.cpp control/joint_tracker_test.cpp control/stable_pd_test.cpp control/support_test.cpp control/ls_compositor_test.cpp LIBS tandem::control)
 
 # The physics/KD acceptance figures on whole captures (the slowest suite: a few minutes).
 tandem_add_test(control_acceptance_test SOURCES control/acceptance_test.cpp
