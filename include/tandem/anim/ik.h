@@ -1,0 +1,53 @@
+// Pose repair by inverse kinematics: damped least squares with a pull toward the input pose and
+// a per-joint limit on how far it may turn (paper 1, section 3: "an optimization for the pose
+// that satisfies the environment constraints ... and the joint limits while minimizing the
+// difference from the interpolated pose q^").
+//
+// Each iteration takes, over small world-frame rotations dtheta_j of the joints that may move
+// (the chain_length joints above each target's joint), the damped least-squares step
+//   dtheta = J+ e - pull (I - J+ J) d,   J+ = J^T (J J^T + lambda^2 I)^-1
+// with e the targets' position errors, J = d p / d theta (J_j = -[p - p_j]x for a joint at p_j),
+// lambda the damping (Buss and Kim, "Selectively damped least squares for inverse kinematics",
+// 2005, section 3), and d the joints' deviation from q^ (rotation vectors), removed inside J's
+// null space so that staying close to q^ does not fight the targets. After each step a joint
+// turned further than max_deviation from its q^ rotation is slerped back to that limit. Root
+// translation and the joints outside the chains are untouched.
+#pragma once
+
+#include <span>
+
+#include "tandem/anim/motion.h"
+#include "tandem/anim/skeleton.h"
+#include "tandem/core/math.h"
+
+namespace tandem::anim {
+
+// A point constraint: the origin of `joint` at `position_w` [m], world frame.
+struct IkTarget {
+  int joint = -1;
+  Vec3 position_w = Vec3::Zero();
+};
+
+struct IkOptions {
+  int chain_length = 4;        // >= 1: joints above each target's joint that may turn
+  int max_iterations = 30;     // >= 1
+  double tolerance = 1e-4;     // [m] stop when every target is this close
+  double damping = 0.05;       // [m] lambda, > 0: bounds the step near singular poses
+  double pull = 0.5;           // [0, 1]: share of the deviation from q^ undone per iteration
+                               // in the null space (0: plain DLS)
+  double max_deviation = kPi;  // [rad] (0, pi]: largest turn of a joint away from q^
+
+  [[nodiscard]] bool Validate() const;
+};
+
+struct IkResult {
+  Pose pose;             // the repaired pose
+  double max_error = 0;  // [m] largest target distance after the last iteration
+  int iterations = 0;    // iterations used
+};
+
+// Repairs q_hat (a pose of `skeleton`) to meet the targets. Targets' joints must be in range.
+IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const IkTarget> targets,
+                 const IkOptions& options = {});
+
+}  // namespace tandem::anim

@@ -1,0 +1,111 @@
+#include "tandem/anim/ik.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "tandem/anim/kinematics.h"
+#include "tandem/core/assert.h"
+
+namespace tandem::anim {
+
+bool IkOptions::Validate() const {
+  return chain_length >= 1 && max_iterations >= 1 && tolerance > 0 && damping > 0 && pull >= 0 &&
+         pull <= 1 && max_deviation > 0 && max_deviation <= kPi;
+}
+
+IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const IkTarget> targets,
+                 const IkOptions& options) {
+  TANDEM_ASSERT(options.Validate(), "invalid IkOptions");
+  const int n = skeleton.num_joints();
+  TANDEM_ASSERT(q_hat.num_joints() == n, "q_hat is a pose of the skeleton");
+  IkResult result{q_hat, 0.0, 0};
+  if (targets.empty()) return result;
+
+  // the joints that may turn: chain_length ancestors of each target's joint (not the joint
+  // itself, whose rotation does not move its own origin)
+  std::vector<int> column(n, -1);
+  std::vector<int> moving;
+  for (const IkTarget& t : targets) {
+    TANDEM_ASSERT(t.joint >= 0 && t.joint < n, "target joint in range");
+    int a = skeleton.parents[t.joint];
+    for (int k = 0; k < options.chain_length && a >= 0; ++k, a = skeleton.parents[a]) {
+      if (column[a] < 0) {
+        column[a] = static_cast<int>(moving.size());
+        moving.push_back(a);
+      }
+    }
+  }
+  const int m = static_cast<int>(moving.size());
+  const int rows = 3 * static_cast<int>(targets.size());
+  Eigen::MatrixXd jacobian(rows, 3 * m);
+  Eigen::VectorXd error(rows);
+  Eigen::VectorXd deviation(3 * m);
+  std::vector<Transform> world(n);
+  Pose& pose = result.pose;
+
+  const auto measure = [&]() {
+    ForwardKinematics(skeleton, pose.translations, pose.rotations, world);
+    double worst = 0;
+    for (std::size_t t = 0; t < targets.size(); ++t) {
+      const Vec3 e = targets[t].position_w - world[targets[t].joint].translation;
+      error.segment<3>(3 * t) = e;
+      worst = std::max(worst, e.norm());
+    }
+    return worst;
+  };
+  result.max_error = measure();
+  while (result.max_error > options.tolerance && result.iterations < options.max_iterations) {
+    ++result.iterations;
+    // J: a world rotation dtheta at joint j moves a point p below it by dtheta x (p - p_j)
+    jacobian.setZero();
+    for (std::size_t t = 0; t < targets.size(); ++t) {
+      const Vec3 p = world[targets[t].joint].translation;
+      for (int a = skeleton.parents[targets[t].joint]; a >= 0; a = skeleton.parents[a]) {
+        if (column[a] < 0) continue;
+        const Vec3 r = p - world[a].translation;
+        Mat3 skew;
+        skew << 0, r.z(), -r.y(), -r.z(), 0, r.x(), r.y(), -r.x(), 0;  // -[r]x
+        jacobian.block<3, 3>(3 * t, 3 * column[a]) = skew;
+      }
+    }
+    // d: each moving joint's own (local) turn away from q^, as the world-frame rotation vector
+    // that would undo it (local = R_parent^-1 exp(d) R_parent local^)
+    for (int c = 0; c < m; ++c) {
+      const int j = moving[c];
+      const int p = skeleton.parents[j];
+      const Quat parent_w = p >= 0 ? world[p].rotation : Quat::Identity();
+      deviation.segment<3>(3 * c) =
+          parent_w * QuatToRotationVector(pose.rotations[j] * q_hat.rotations[j].conjugate());
+    }
+    // DLS step for the targets, plus a step back toward q^ inside J's null space (to first
+    // order it does not move the targets): dtheta = J+ e - pull (I - J+ J) d
+    const double lambda2 = options.damping * options.damping;
+    Eigen::MatrixXd gram = jacobian * jacobian.transpose();
+    gram.diagonal().array() += lambda2;
+    const auto solver = gram.ldlt();
+    const Eigen::VectorXd task = jacobian.transpose() * solver.solve(error);
+    const Eigen::VectorXd back =
+        deviation - jacobian.transpose() * solver.solve(jacobian * deviation);
+    const Eigen::VectorXd step = task - options.pull * back;
+    // apply: a world-frame turn at joint j is a local turn conjugated by the parent's rotation
+    for (int c = 0; c < m; ++c) {
+      const int j = moving[c];
+      const int p = skeleton.parents[j];
+      const Quat parent_w = p >= 0 ? world[p].rotation : Quat::Identity();
+      const Quat turn_w = RotationVectorToQuat(step.segment<3>(3 * c));
+      Quat local = (parent_w.conjugate() * turn_w * parent_w * pose.rotations[j]).normalized();
+      // joint limit: no further than max_deviation from q^'s local rotation
+      const double angle = QuatAngularDistance(local, q_hat.rotations[j]);
+      if (angle > options.max_deviation) {
+        local = q_hat.rotations[j].slerp(options.max_deviation / angle, local).normalized();
+      }
+      pose.rotations[j] = local;
+    }
+    result.max_error = measure();
+  }
+  return result;
+}
+
+}  // namespace tandem::anim
