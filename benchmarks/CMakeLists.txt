@@ -21,9 +21,11 @@ target_link_libraries(physics_bench PRIVATE tandem::control tandem::physics tand
                       tandem::core benchmark::benchmark mujoco::mujoco fmt::fmt Threads::Threads
                       tandem_build_flags)
 
-# recognition_bench: per-frame cost of the PCA recognizer and the DTW baseline, 10 actions.
+# recognition_bench: per-frame cost of the PCA recognizer and the DTW baseline (10 actions), and
+# of LS composition + pose repair.
 add_executable(recognition_bench recognition_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
 target_include_directories(recognition_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(recognition_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
-target_link_libraries(recognition_bench PRIVATE tandem::recognition tandem::io benchmark::benchmark
+target_link_libraries(recognition_bench PRIVATE tandem::recognition tandem::control tandem::io
+                      benchmark::benchmark
                       tandem_build_flags)

@@ -8,6 +8,10 @@
 #include <cstdlib>
 
 #include "mocap_data.h"
+#include "tandem/anim/body_model.h"
+#include "tandem/anim/ik.h"
+#include "tandem/anim/kinematics.h"
+#include "tandem/control/ls_compositor.h"
 #include "tandem/io/bvh.h"
 #include "tandem/recognition/dtw.h"
 #include "tandem/recognition/recognizer.h"
@@ -104,6 +108,32 @@ void BM_FeaturesPerFrame(benchmark::State& state) {
   state.SetItemsProcessed(frames);
 }
 BENCHMARK(BM_FeaturesPerFrame)->Unit(benchmark::kMillisecond);
+
+// The LS half of the pipeline on one capture frame: x from constraint states, the slerp blend,
+// and pose repair to a grip 12 cm away plus a planted foot (budget: repair <= 200 us).
+void BM_LsComposeAndRepair(benchmark::State& state) {
+  const anim::Motion motion = LoadMotion("bandai2_wave-right-hand_normal_001.bvh");
+  const anim::Skeleton& sk = motion.skeleton;
+  const auto body = anim::BuildBodyModel(sk, anim::ForwardKinematics(sk, motion.frame(0)));
+  const std::vector<int> effectors = {
+      body->body(anim::Segment::kHead).joint, body->body(anim::Segment::kHandLeft).joint,
+      body->body(anim::Segment::kHandRight).joint, body->body(anim::Segment::kFootLeft).joint,
+      body->body(anim::Segment::kFootRight).joint};
+  const std::vector<std::uint8_t> performer = {0, 0, 0, 1, 1};
+  const std::vector<std::uint8_t> character = {0, 0, 1, 0, 0};
+  const anim::Pose q_rt = motion.frame(60);
+  const anim::Pose q_exp = motion.frame(120);
+  const auto world = anim::ForwardKinematics(sk, q_rt);
+  const anim::IkTarget targets[] = {
+      {effectors[2], world[effectors[2]].translation + Vec3(0.08, 0.05, 0.07)},
+      {effectors[3], world[effectors[3]].translation}};
+  for (auto _ : state) {
+    const std::vector<double> x = control::LsWeights(sk, effectors, performer, character);
+    const anim::Pose q_hat = control::ComposeLsPose(q_rt, q_exp, x);
+    benchmark::DoNotOptimize(anim::SolveIk(sk, q_hat, targets));
+  }
+}
+BENCHMARK(BM_LsComposeAndRepair)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
