@@ -56,3 +56,7 @@ tandem_add_test(recognize_cli_test SOURCES apps/recognize_cli_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(recognize_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
 add_dependencies(recognize_cli_test tandem)
+
+# the LS compositor and pose repair on a capture: standing performer, hanging character
+tandem_add_test(ls_scenario_test SOURCES control/ls_scenario_test.cpp
+  LIBS tandem::control tandem::recognition tandem::io)

@@ -86,8 +86,13 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
     gram.diagonal().array() += lambda2;
     const auto solver = gram.ldlt();
     const Eigen::VectorXd task = jacobian.transpose() * solver.solve(error);
+    // the projector onto J's null space uses (almost) no damping: damped, it leaks part of the
+    // pull into the targets' directions and leaves a steady error; undamped it stays a
+    // projection (eigenvalues sigma^2 / (sigma^2 + eps) in [0, 1]) even near singular poses
+    Eigen::MatrixXd gram_null = jacobian * jacobian.transpose();
+    gram_null.diagonal().array() += 1e-6 * lambda2;
     const Eigen::VectorXd back =
-        deviation - jacobian.transpose() * solver.solve(jacobian * deviation);
+        deviation - jacobian.transpose() * gram_null.ldlt().solve(jacobian * deviation);
     const Eigen::VectorXd step = task - options.pull * back;
     // apply: a world-frame turn at joint j is a local turn conjugated by the parent's rotation
     for (int c = 0; c < m; ++c) {
