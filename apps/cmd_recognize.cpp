@@ -63,6 +63,11 @@ std::pair<int, int> FramesOf(const FeatureTrack& track, const io::ClipSegmentSpe
   return {first, last};
 }
 
+// [s] the time in the example's BVH of a recognition's matched example frame.
+double ExampleTime(const recognition::ActionModel& action, const recognition::Recognition& r) {
+  return action.start_time + r.example_frame / action.frame_rate;
+}
+
 Result<recognition::RecognizerModel> LoadModel(const std::string& file) {
   auto text = io::ReadFile(file, kMaxModelBytes);
   if (!text) return text.error();
@@ -133,6 +138,9 @@ int RunPerformance(const RecognizeArgs& args) {
                         {"onset", track->start_time + f / track->frame_rate},
                         {"end", track->start_time + (g - 1) / track->frame_rate},
                         {"phase_at_onset", out[f].phase},
+                        // where q_exp is: the matched frame's time in the example's BVH
+                        {"example_time_at_onset", ExampleTime(model->actions[action], out[f])},
+                        {"example_time_at_end", ExampleTime(model->actions[action], out[g - 1])},
                         {"phase_at_end", out[g - 1].phase},
                         {"mean_confidence", confidence / (g - f)}});
     }

@@ -1,5 +1,6 @@
 #include "tandem/recognition/model_json.h"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 namespace tandem::recognition {
@@ -63,6 +64,8 @@ std::string ModelToJson(const RecognizerModel& model) {
   for (const ActionModel& a : model.actions) {
     j["actions"].push_back({{"name", a.name},
                             {"source_frames", a.source_frames},
+                            {"start_time", a.start_time},
+                            {"frame_rate", a.frame_rate},
                             {"frames", a.frames},
                             {"free", a.free},
                             {"threshold", a.threshold},
@@ -128,7 +131,8 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
     const std::string path = "actions[" + std::to_string(k) + "]";
     ActionModel action;
     try {
-      for (const char* key : {"name", "source_frames", "frames", "free", "threshold", "example"}) {
+      for (const char* key : {"name", "source_frames", "start_time", "frame_rate", "frames", "free",
+                              "threshold", "example"}) {
         if (auto f = r.Field(a, path, key); !f) return f.error();
       }
       if (!a["name"].is_string() || a["name"].get<std::string>().empty()) {
@@ -136,6 +140,11 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
       }
       action.name = a["name"].get<std::string>();
       action.source_frames = a["source_frames"].get<int>();
+      action.start_time = a["start_time"].get<double>();
+      action.frame_rate = a["frame_rate"].get<double>();
+      if (!(action.frame_rate > 0) || !std::isfinite(action.start_time)) {
+        return r.Fail(path + ".frame_rate", "must be > 0 (and start_time finite)");
+      }
       action.frames = a["frames"].get<std::vector<int>>();
       action.free = a["free"].get<std::vector<EffectorMask>>();
       if (!a["threshold"].is_array() || a["threshold"].size() != kNumMasks) {

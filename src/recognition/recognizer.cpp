@@ -204,6 +204,8 @@ Result<RecognizerModel> TrainRecognizer(std::span<const ActionExample> examples,
       action.frames.push_back(f - first);
     }
     action.source_frames = last - first + 1;
+    action.start_time = track.start_time + first / track.frame_rate;
+    action.frame_rate = track.frame_rate;
     action.num_frames = static_cast<int>(action.frames.size());
     if (action.num_frames < 3) {
       return Error{what, ex.name,

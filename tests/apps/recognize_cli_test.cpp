@@ -108,6 +108,11 @@ TEST_F(RecognizeCliTest, TrainRunEval) {
   for (const auto& e : timeline["events"]) {
     EXPECT_LE(e["onset"].get<double>(), e["end"].get<double>());
     EXPECT_GE(e["phase_at_onset"].get<double>(), 0.0);
+    // q_exp's time in the example clip: inside the trained range (raise: 0 to 1.6 s)
+    EXPECT_GE(e["example_time_at_onset"].get<double>(), 0.0);
+    if (e["action"] == "raise") {
+      EXPECT_LE(e["example_time_at_end"].get<double>(), 1.6 + 1e-9);
+    }
     waved |= e["action"] == "wave";
   }
   EXPECT_TRUE(waved);

@@ -12,6 +12,8 @@ RecognizerModel SmallModel() {
   ActionModel a;
   a.name = "wave";
   a.source_frames = 5;
+  a.start_time = 1.25;
+  a.frame_rate = 30.0;
   a.num_frames = 3;
   a.frames = {0, 2, 4};
   a.free = {7, 7, 31};
@@ -33,6 +35,8 @@ TEST(ModelJsonTest, RoundTripsExactly) {
   EXPECT_EQ(a.free, model.actions[0].free);
   EXPECT_EQ(a.example, model.actions[0].example);  // bit-exact doubles
   EXPECT_EQ(a.threshold, model.actions[0].threshold);
+  EXPECT_EQ(a.start_time, 1.25);
+  EXPECT_EQ(a.frame_rate, 30.0);
   EXPECT_EQ(back->options.alpha, model.options.alpha);
   EXPECT_EQ(back->features.velocity_scale, model.features.velocity_scale);
 }
@@ -66,6 +70,9 @@ TEST(ModelJsonTest, ErrorsNameTheField) {
   j = good;
   j["actions"][0]["frames"] = "x";
   expect(j, "actions[0]");
+  j = good;
+  j["actions"][0]["frame_rate"] = 0;
+  expect(j, "actions[0].frame_rate");
   j = good;
   j["actions"] = nlohmann::json::array();
   expect(j, "actions");

@@ -75,7 +75,11 @@ struct ActionExample {
 // are recomputed from the example when a Recognizer is created (they are a pure function of it).
 struct ActionModel {
   std::string name;
-  int source_frames = 0;                      // frames of the example clip (after trimming)
+  int source_frames = 0;  // frames of the example clip (after trimming)
+  // [s] time in the example's BVH of its frame 0 (the action part's first frame), and [Hz] the
+  // feature rate: example frame i is at clip time start_time + i / frame_rate, where q_exp is
+  double start_time = 0;
+  double frame_rate = 30.0;
   int num_frames = 0;                         // n, distinctive frames kept (see TrainRecognizer)
   std::vector<double> example;                // (n x kFeatureSize) W, the kept frames' w_i
   std::vector<EffectorMask> free;             // (n) the example's own D_i (informational)
