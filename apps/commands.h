@@ -20,6 +20,9 @@ CommandRunner AddRunCommand(CLI::App& app);
 // Adds `tandem cipc analyze` and returns what runs it.
 CommandRunner AddCipcCommand(CLI::App& app);
 
+// Adds `tandem recognize train|run|eval` and returns what runs it.
+CommandRunner AddRecognizeCommand(CLI::App& app);
+
 // Prints "tandem: <message>" on stderr and returns exit code 1.
 int Fail(const std::string& message);
 

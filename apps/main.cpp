@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   add(AddModelCommand(app));
   add(AddRunCommand(app));
   add(AddCipcCommand(app));
+  add(AddRecognizeCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -9,7 +9,7 @@ target_link_libraries(tandem_test_support PRIVATE tandem_build_flags)
 tandem_add_test(core_test SOURCES core/math_test.cpp core/error_test.cpp LIBS tandem::core)
 tandem_add_test(anim_test
   SOURCES anim/kinematics_test.cpp anim/sampling_test.cpp anim/velocity_test.cpp
-          anim/heading_test.cpp anim/body_model_test.cpp
+          anim/heading_test.cpp anim/body_model_test.cpp anim/contacts_test.cpp anim/ik_test.cpp
   LIBS tandem::anim tandem::io)
 tandem_add_test(io_test
   SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp
@@ -40,7 +40,7 @@ add_test(NAME module_layering
 
 tandem_add_test(physics_test SOURCES physics/world_test.cpp
   LIBS tandem::physics tandem::io)
-tandem_add_test(control_test SOURCES control/saturation_test.cpp control/cartesian_servo_test.cpp control/joint_tracker_test.cpp control/stable_pd_test.cpp control/support_test.cpp control/hit_response_test.cpp LIBS tandem::control)
+tandem_add_test(control_test SOURCES control/saturation_test.cpp control/cartesian_servo_test.cpp control/joint_tracker_test.cpp control/stable_pd_test.cpp control/support_test.cpp control/hit_response_test.cpp control/ls_compositor_test.cpp LIBS tandem::control)
 
 # The physics/KD acceptance figures on whole captures (the slowest suite: a few minutes).
 tandem_add_test(control_acceptance_test SOURCES control/acceptance_test.cpp
@@ -55,3 +55,18 @@ tandem_add_test(cipc_test SOURCES cipc/cipc_test.cpp cipc/capture_test.cpp cipc/
 tandem_add_test(cipc_cli_test SOURCES apps/cipc_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(cipc_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
 add_dependencies(cipc_cli_test tandem)
+
+tandem_add_test(recognition_test
+  SOURCES recognition/features_test.cpp recognition/recognizer_test.cpp
+          recognition/evaluation_test.cpp recognition/model_json_test.cpp
+  LIBS tandem::recognition tandem::io nlohmann_json::nlohmann_json)
+
+# tandem recognize end to end, and issue 5's acceptance figures (bounds in docs/recognition.md)
+tandem_add_test(recognize_cli_test SOURCES apps/recognize_cli_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(recognize_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
+add_dependencies(recognize_cli_test tandem)
+
+# the LS compositor and pose repair on a capture: standing performer, hanging character
+tandem_add_test(ls_scenario_test SOURCES control/ls_scenario_test.cpp
+  LIBS tandem::control tandem::recognition tandem::io)

@@ -1,0 +1,140 @@
+// Recognition cost per performance frame with the ten actions of examples/recognition (each
+// trained on its normal take from the shared captures): the PCA recognizer against the DTW
+// baseline, and the feature extraction that feeds both (per frame of a 30 Hz track). Budget
+// (architecture.md): recognition <= 20 us per frame for 10 actions.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "mocap_data.h"
+#include "tandem/anim/body_model.h"
+#include "tandem/anim/ik.h"
+#include "tandem/anim/kinematics.h"
+#include "tandem/control/ls_compositor.h"
+#include "tandem/io/bvh.h"
+#include "tandem/recognition/dtw.h"
+#include "tandem/recognition/recognizer.h"
+
+namespace {
+
+using namespace tandem;
+using namespace tandem::recognition;
+
+constexpr const char* kActions[][2] = {
+    {"wave-right-hand", "bandai2_wave-right-hand_normal_001.bvh"},
+    {"wave-left-hand", "bandai2_wave-left-hand_normal_001.bvh"},
+    {"wave-both-hands", "bandai2_wave-both-hands_normal_001.bvh"},
+    {"raise-up-both-hands", "bandai2_raise-up-both-hands_normal_001.bvh"},
+    {"raise-up-left-hand", "bandai2_raise-up-left-hand_normal_001.bvh"},
+    {"raise-up-right-hand", "bandai2_raise-up-right-hand_normal_001.bvh"},
+    {"byebye", "bandai1_byebye_normal_001.bvh"},
+    {"guide", "bandai1_guide_normal_001.bvh"},
+    {"punch", "bandai1_punch_normal_001.bvh"},
+    {"slash", "bandai1_slash_normal_001.bvh"},
+};
+
+anim::Motion LoadMotion(const char* name) {
+  auto clip = io::ReadBvh(testing::MocapDir() / name);
+  if (!clip) {
+    std::fprintf(stderr, "%s\n", clip.error().message().c_str());
+    std::abort();
+  }
+  return clip->motion;
+}
+
+FeatureTrack Load(const char* name) {
+  auto track = ComputeFeatures(LoadMotion(name), {}, name);
+  if (!track) {
+    std::fprintf(stderr, "%s\n", track.error().message().c_str());
+    std::abort();
+  }
+  return *track;
+}
+
+struct Fixture {
+  RecognizerModel model;
+  FeatureTrack performance;
+  Fixture() {
+    std::vector<ActionExample> examples;
+    for (const auto& [name, file] : kActions) {
+      FeatureTrack track = Load(file);
+      const auto [first, last] = ActiveRange(track);
+      examples.push_back({name, std::move(track), first, last});
+    }
+    model = *TrainRecognizer(examples, {}, {}, {});
+    performance = Load("bandai1_byebye_happy_001.bvh");
+  }
+};
+
+const Fixture& Data() {
+  static const Fixture fixture;  // built once for all benchmarks of this binary
+  return fixture;
+}
+
+void BM_PcaRecognizerStep(benchmark::State& state) {
+  const Fixture& d = Data();
+  auto recognizer = Recognizer::Create(d.model);
+  int f = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(recognizer->Step(d.performance.frame(f), d.performance.free[f]));
+    f = (f + 1) % d.performance.num_frames;
+  }
+  state.counters["actions"] = static_cast<double>(d.model.actions.size());
+}
+BENCHMARK(BM_PcaRecognizerStep);
+
+void BM_DtwBaselineStep(benchmark::State& state) {
+  const Fixture& d = Data();
+  auto recognizer = DtwRecognizer::Create(d.model);
+  int f = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(recognizer->Step(d.performance.frame(f), d.performance.free[f]));
+    f = (f + 1) % d.performance.num_frames;
+  }
+  state.counters["actions"] = static_cast<double>(d.model.actions.size());
+}
+BENCHMARK(BM_DtwBaselineStep);
+
+void BM_FeaturesPerFrame(benchmark::State& state) {
+  const anim::Motion motion = LoadMotion("bandai1_byebye_happy_001.bvh");
+  int frames = 0;
+  for (auto _ : state) {
+    auto track = ComputeFeatures(motion, {}, "byebye");
+    frames += track->num_frames;
+    benchmark::DoNotOptimize(track);
+  }
+  // per 30 Hz frame: the whole clip's cost (resampling, body model, FK) over its frames
+  state.SetItemsProcessed(frames);
+}
+BENCHMARK(BM_FeaturesPerFrame)->Unit(benchmark::kMillisecond);
+
+// The LS half of the pipeline on one capture frame: x from constraint states, the slerp blend,
+// and pose repair to a grip 12 cm away plus a planted foot (budget: repair <= 200 us).
+void BM_LsComposeAndRepair(benchmark::State& state) {
+  const anim::Motion motion = LoadMotion("bandai2_wave-right-hand_normal_001.bvh");
+  const anim::Skeleton& sk = motion.skeleton;
+  const auto body = anim::BuildBodyModel(sk, anim::ForwardKinematics(sk, motion.frame(0)));
+  const std::vector<int> effectors = {
+      body->body(anim::Segment::kHead).joint, body->body(anim::Segment::kHandLeft).joint,
+      body->body(anim::Segment::kHandRight).joint, body->body(anim::Segment::kFootLeft).joint,
+      body->body(anim::Segment::kFootRight).joint};
+  const std::vector<std::uint8_t> performer = {0, 0, 0, 1, 1};
+  const std::vector<std::uint8_t> character = {0, 0, 1, 0, 0};
+  const anim::Pose q_rt = motion.frame(60);
+  const anim::Pose q_exp = motion.frame(120);
+  const auto world = anim::ForwardKinematics(sk, q_rt);
+  const anim::IkTarget targets[] = {
+      {effectors[2], world[effectors[2]].translation + Vec3(0.08, 0.05, 0.07)},
+      {effectors[3], world[effectors[3]].translation}};
+  for (auto _ : state) {
+    const std::vector<double> x = control::LsWeights(sk, effectors, performer, character);
+    const anim::Pose q_hat = control::ComposeLsPose(q_rt, q_exp, x);
+    benchmark::DoNotOptimize(anim::SolveIk(sk, q_hat, targets));
+  }
+}
+BENCHMARK(BM_LsComposeAndRepair)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
