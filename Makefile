@@ -14,6 +14,10 @@ FUZZ_SECONDS ?= 45
 
 deps:
 	bash scripts/install-deps.sh
+	@# the viewer's npm packages (three.js, esbuild, playwright-core), pinned by the lockfile
+	@if [ ! -f viewer/node_modules/.package-lock.json ] || \
+	   [ viewer/package-lock.json -nt viewer/node_modules/.package-lock.json ]; then \
+	  cd viewer && npm ci --no-audit --no-fund; fi
 
 build: deps
 	cmake -S . -B $(RELEASE_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTANDEM_BUILD_TESTS=OFF

@@ -10,7 +10,11 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libassimp-dev
   libmujoco-dev libqhull-dev
+  libboost-dev
+  nodejs chromium
 )
+# npm ships with nodesource's nodejs; Debian's own nodejs needs the separate npm package
+if ! command -v npm >/dev/null 2>&1; then packages+=(npm); fi
 
 missing=()
 for p in "${packages[@]}"; do
