@@ -11,6 +11,7 @@ option(TANDEM_BUILD_BENCHMARKS "Build the Google Benchmark targets" OFF)
 option(TANDEM_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(TANDEM_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(TANDEM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(TANDEM_BUILD_SERVER "Build the live server, its viewer and tandem serve/perform" ON)
 
 include(cmake/TandemHelpers.cmake)
 
@@ -29,6 +30,11 @@ add_subdirectory(src/anim)
 add_subdirectory(src/io)
 add_subdirectory(src/control)
 add_subdirectory(src/physics)
+if(TANDEM_BUILD_SERVER)
+  find_package(Boost 1.74 REQUIRED)  # Beast and Asio, header-only
+  find_package(Threads REQUIRED)
+  add_subdirectory(src/server)
+endif()
 add_subdirectory(apps)
 
 if(TANDEM_BUILD_TESTS)
@@ -46,5 +52,5 @@ if(TANDEM_BUILD_FUZZERS)
 endif()
 
 message(STATUS "Tandem options: TESTS=${TANDEM_BUILD_TESTS} BENCHMARKS=${TANDEM_BUILD_BENCHMARKS} "
-               "FUZZERS=${TANDEM_BUILD_FUZZERS} SANITIZE=${TANDEM_SANITIZE} "
+               "FUZZERS=${TANDEM_BUILD_FUZZERS} SERVER=${TANDEM_BUILD_SERVER} SANITIZE=${TANDEM_SANITIZE} "
                "WERROR=${TANDEM_WARNINGS_AS_ERRORS} BUILD_TYPE=${CMAKE_BUILD_TYPE}")

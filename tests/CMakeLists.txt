@@ -45,3 +45,12 @@ tandem_add_test(control_test SOURCES control/saturation_test.cpp control/cartesi
 # The physics/KD acceptance figures on whole captures (the slowest suite: a few minutes).
 tandem_add_test(control_acceptance_test SOURCES control/acceptance_test.cpp
   LIBS tandem::control tandem::io)
+
+# The live server: protocol and live world without sockets, then a Beast client against a server
+# on an ephemeral loopback port (robustness cases of issue 4).
+if(TANDEM_BUILD_SERVER)
+  tandem_add_test(server_test
+    SOURCES server/protocol_test.cpp server/live_world_test.cpp server/server_test.cpp
+    LIBS tandem::server tandem::io Boost::headers nlohmann_json::nlohmann_json)
+endif()
+

@@ -11,6 +11,7 @@ declare -A allowed=(
   [control]="core anim physics control"
   [recognition]="core anim recognition"
   [motion_graph]="core anim motion_graph"
+  [server]="core anim io physics control server"
 )
 status=0
 for module in "${!allowed[@]}"; do

@@ -1,0 +1,102 @@
+// The world the live server simulates: control::Simulation's characters and objects, with each
+// character's target coming either from its scene motion or from a performer's live pose stream,
+// and with the controller's parameters changeable while it runs (the /control commands).
+// Single-threaded: the server's simulation thread owns it.
+//
+// Usage:
+//   auto live = server::LiveWorld::Create(spec, placements);   // Result<LiveWorld>
+//   live->SetLivePose(c, frame);        // a performer's frame, already decoded and checked
+//   live->Step();                       // one physics step
+//   std::string state = live->StateJson();
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tandem/control/kd_controller.h"
+#include "tandem/control/simulation.h"
+#include "tandem/core/error.h"
+#include "tandem/physics/world.h"
+#include "tandem/server/protocol.h"
+#include "tandem/server/state_json.h"
+
+namespace tandem::server {
+
+// Dynamic spheres the server adds to every world for `throw` commands; they rest far away
+// (100 m out) until thrown.
+inline constexpr int kProjectiles = 4;
+
+class LiveWorld {
+ public:
+  // `placements` is empty or (ncharacters): performer frame -> world, applied to streamed roots
+  // (the scene's yaw and offset with the capture's floor lowered to z = 0; see docs/protocol.md).
+  static Result<LiveWorld> Create(control::SimulationSpec spec,
+                                  std::vector<Transform> placements = {});
+
+  int num_characters() const { return static_cast<int>(spec_.characters.size()); }
+  const control::SimulationSpec& spec() const { return spec_; }
+  const physics::World& world() const { return *world_; }
+  double time() const { return world_->time(); }
+  // Index of the named character, or -1.
+  int FindCharacter(const std::string& name) const;
+  int num_joints(int character) const;
+
+  // A performer's frame becomes the character's target from the next step on (velocities from
+  // the last frames at `rate` [Hz]).
+  void SetLivePose(int character, const PoseFrame& frame, double rate);
+  // The performer left: the character holds its last live pose (zero velocity) and settles.
+  void ReleaseLive(int character);
+  bool live(int character) const { return live_[character].active; }
+  // Seq of the last performer frame in the target, or -1.
+  std::int64_t live_seq(int character) const { return live_[character].seq; }
+
+  // Applies a checked control command; fails (naming the field) on unknown characters or bodies.
+  // Pause, step and reset are the caller's loop's business except that reset rebuilds the world.
+  Status Apply(const Command& command);
+
+  // One physics step: targets, pushes, KD control, step, measurements.
+  void Step();
+
+  double tracking_error(int character) const { return errors_[character]; }
+  // The static description viewers need once: bodies' shapes, objects.
+  std::string SceneJson() const;
+  // The state of this instant as one /view message; takes the events since the last call.
+  std::string StateJson(double realtime_factor, bool paused, std::uint64_t publish_seq);
+
+ private:
+  LiveWorld() = default;
+  Status Build();
+  void UpdateTarget(int character);
+  int FindBody(int character, const std::string& name, Error& error) const;
+  void Throw(int character, int body, const Vec3& from, double speed, int object);
+
+  struct Live {
+    bool active = false;
+    std::int64_t seq = -1;
+    anim::Motion frames;  // the last few frames, for velocities
+  };
+  struct Push {
+    int character = 0, body = 0;
+    Vec3 force = Vec3::Zero();
+    double until = 0;  // [s]
+  };
+
+  control::SimulationSpec spec_;
+  std::vector<Transform> placements_;
+  std::optional<physics::World> world_;
+  std::vector<control::KdParams> kd_;
+  std::vector<std::optional<control::KdController>> controllers_;
+  std::vector<physics::KinematicState> targets_;
+  std::vector<Live> live_;
+  std::vector<double> errors_;
+  std::vector<Push> pushes_;
+  std::vector<LiveEvent> events_;
+  std::vector<bool> aimed_done_;  // (naimed_launches)
+  int first_projectile_ = 0;
+  int next_projectile_ = 0;
+};
+
+}  // namespace tandem::server

@@ -1,0 +1,49 @@
+// The JSON of the viewer protocol's `scene` and `state` messages (docs/protocol.md), for any
+// world: the live server publishes them, `tandem run` stores them in replay.html.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tandem/anim/body_model.h"
+#include "tandem/control/simulation.h"
+#include "tandem/core/math.h"
+
+namespace tandem::server {
+
+struct LiveEvent {
+  std::string kind;  // "launch", "divergence", "throw", "push", "performer", "reset", "set", ...
+  double time = 0;   // [s] simulation time
+  std::string who;   // character or object
+  std::string detail;
+};
+
+// One character at one instant.
+struct CharacterFrame {
+  std::string_view name;
+  const anim::BodyModel* body = nullptr;
+  std::span<const Transform> bodies_w;  // (nbodies) simulated body frames, world
+  std::span<const Transform> target_w;  // (nbodies) target body frames, world
+  std::span<const double> y;            // (nbodies) or empty (then `default_y`)
+  double default_y = 0;
+  double error = 0;  // [m] mean tracking error
+  bool live = false;
+  std::int64_t performer_seq = -1;
+};
+
+// {"type":"scene",...}: the characters' bodies and the objects of `spec`.
+std::string SceneJson(const control::SimulationSpec& spec);
+
+// {"type":"state",...}
+std::string StateJson(double time, double realtime_factor, bool paused, std::uint64_t seq,
+                      std::span<const CharacterFrame> characters,
+                      std::span<const Transform> objects_w, std::span<const LiveEvent> events);
+
+// [m] mean over bodies of |simulated com - target com|.
+double MeanTrackingError(const anim::BodyModel& body, std::span<const Vec3> com_w,
+                         std::span<const Transform> target_w);
+
+}  // namespace tandem::server

@@ -1,0 +1,118 @@
+// The live world: performer frames become the target, a dropout holds the last pose, commands
+// reach the simulation.
+#include "tandem/server/live_world.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_scene.h"
+
+namespace tandem::server {
+namespace {
+
+PoseFrame FrameOf(const anim::Motion& clip, int f, std::uint32_t seq) {
+  PoseFrame frame{.seq = seq, .root = clip.translation_frames()(f, 0)};
+  for (int j = 0; j < clip.num_joints(); ++j)
+    frame.rotations.push_back(clip.rotation_frames()(f, j));
+  return frame;
+}
+
+TEST(LiveWorld, LiveFramesBecomeTheTargetAndDropoutHolds) {
+  auto live = LiveWorld::Create(testing::WalkSpec(1));
+  ASSERT_TRUE(live) << live.error().message();
+  const anim::Motion& clip = testing::WalkClip();
+  // the clip's own frames from where the scene motion starts, at the clip's rate
+  const int first = anim::LeadingPoseFrames(clip);
+  const double step = 1.0 / clip.frame_rate;
+  for (int f = 0; f < 30; ++f) {
+    live->SetLivePose(0, FrameOf(clip, first + f, f), clip.frame_rate);
+    for (int s = 0; s < static_cast<int>(step / live->spec().timestep); ++s) live->Step();
+  }
+  EXPECT_TRUE(live->live(0));
+  EXPECT_EQ(live->live_seq(0), 29);
+  const auto state = nlohmann::json::parse(live->StateJson(1, false, 1));
+  const auto& ch = state["characters"][0];
+  EXPECT_TRUE(ch["live"].get<bool>());
+  EXPECT_EQ(ch["performer_seq"].get<int>(), 29);
+  // the simulated body follows the live target
+  EXPECT_LT(live->tracking_error(0), 0.1);
+  const double target_x = ch["target"][0].get<double>();
+  live->ReleaseLive(0);
+  EXPECT_FALSE(live->live(0));
+  for (int s = 0; s < 50; ++s) live->Step();
+  const auto held = nlohmann::json::parse(live->StateJson(1, false, 2));
+  EXPECT_NEAR(held["characters"][0]["target"][0].get<double>(), target_x, 1e-3);
+  EXPECT_NE(held["events"].dump().find("holding the last pose"), std::string::npos);
+}
+
+TEST(LiveWorld, PlacementMovesLiveFrames) {
+  const Transform shift{Quat::Identity(), Vec3(5, 0, 0)};
+  auto placed = LiveWorld::Create(testing::WalkSpec(1), {shift});
+  ASSERT_TRUE(placed);
+  const anim::Motion& clip = testing::WalkClip();
+  placed->SetLivePose(0, FrameOf(clip, 40, 1), clip.frame_rate);
+  placed->Step();
+  const auto state = nlohmann::json::parse(placed->StateJson(1, false, 1));
+  // the pelvis body's frame is the root joint's here
+  EXPECT_NEAR(state["characters"][0]["target"][0].get<double>(),
+              clip.translation_frames()(40, 0).x() + 5, 0.05);
+  EXPECT_FALSE(LiveWorld::Create(testing::WalkSpec(1), {shift, shift}));
+}
+
+TEST(LiveWorld, ThrowLaunchesAProjectileAtTheBody) {
+  auto live = LiveWorld::Create(testing::WalkSpec(1));
+  ASSERT_TRUE(live);
+  const int ball = static_cast<int>(live->spec().objects.size()) - kProjectiles;
+  const Vec3 parked = live->world().ObjectPose(ball).translation;
+  ASSERT_TRUE(live->Apply(ThrowCommand{.character = "actor", .body = "thorax"}));
+  live->Step();
+  const Vec3 flying = live->world().ObjectPose(ball).translation;
+  EXPECT_GT((flying - parked).norm(), 50);  // brought in from 100 m out
+  EXPECT_LT(flying.norm(), 5);
+  const std::string state = live->StateJson(1, false, 1);
+  EXPECT_NE(state.find("\"kind\":\"throw\""), std::string::npos);
+}
+
+TEST(LiveWorld, UnknownNamesAreRefused) {
+  auto live = LiveWorld::Create(testing::WalkSpec(1));
+  ASSERT_TRUE(live);
+  auto who = live->Apply(PushCommand{.character = "nobody"});
+  ASSERT_FALSE(who);
+  EXPECT_EQ(who.error().where, "character");
+  auto body = live->Apply(PushCommand{.character = "actor", .body = "tail"});
+  ASSERT_FALSE(body);
+  EXPECT_EQ(body.error().where, "body");
+}
+
+TEST(LiveWorld, PushMovesTheBodyAndResetRestarts) {
+  auto pushed = LiveWorld::Create(testing::WalkSpec(1));
+  auto still = LiveWorld::Create(testing::WalkSpec(1));
+  ASSERT_TRUE(pushed && still);
+  ASSERT_TRUE(pushed->Apply(SetCommand{.character = "actor", .y = std::optional<double>(0.0)}));
+  ASSERT_TRUE(still->Apply(SetCommand{.character = "actor", .y = std::optional<double>(0.0)}));
+  ASSERT_TRUE(pushed->Apply(PushCommand{
+      .character = "actor", .body = "thorax", .force = Vec3(0, 600, 0), .duration = 0.1}));
+  for (int s = 0; s < 200; ++s) {
+    pushed->Step();
+    still->Step();
+  }
+  const double dy =
+      pushed->world().GetCharacterState(0).com.y() - still->world().GetCharacterState(0).com.y();
+  EXPECT_GT(dy, 0.02);
+  ASSERT_TRUE(pushed->Apply(ResetCommand{}));
+  EXPECT_EQ(pushed->time(), 0);
+}
+
+TEST(LiveWorld, SceneJsonDescribesBodies) {
+  auto live = LiveWorld::Create(testing::WalkSpec(2));
+  ASSERT_TRUE(live);
+  const auto scene = nlohmann::json::parse(live->SceneJson());
+  ASSERT_EQ(scene["characters"].size(), 2u);
+  EXPECT_EQ(scene["characters"][1]["name"], "other");
+  EXPECT_EQ(scene["characters"][0]["bodies"].size(), live->spec().characters[0].body.bodies.size());
+  EXPECT_EQ(scene["objects"].size(), static_cast<std::size_t>(kProjectiles));
+}
+
+}  // namespace
+}  // namespace tandem::server
