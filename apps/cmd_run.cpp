@@ -11,11 +11,15 @@
 
 #include "character.h"
 #include "commands.h"
+#include "scene_setup.h"
 #include "tandem/control/simulation.h"
 #include "tandem/io/bvh.h"
 #include "tandem/io/file.h"
 #include "tandem/io/gltf.h"
 #include "tandem/io/scene.h"
+#ifdef TANDEM_WITH_SERVER
+#include "tandem/server/replay.h"
+#endif
 
 namespace tandem::apps {
 namespace {
@@ -28,48 +32,6 @@ struct RunArgs {
   bool json = false;
   bool quiet = false;
 };
-
-physics::Shape ShapeOf(const std::string& s) {
-  return s == "box"       ? physics::Shape::kBox
-         : s == "capsule" ? physics::Shape::kCapsule
-                          : physics::Shape::kSphere;
-}
-
-// The KD parameters a scene asks for.
-control::KdParams KdFromScene(const io::SceneKd& s, const anim::BodyModel& body) {
-  control::KdParams kd;
-  kd.fixed_y = s.y;
-  kd.support.alpha = s.alpha;
-  kd.support.airborne = s.airborne == "from_root" ? control::AirborneRule::kFromRoot
-                                                  : control::AirborneRule::kPureDynamic;
-  kd.k_p = s.kp;
-  kd.d_p = s.dp;
-  kd.max_force = s.max_force;
-  kd.saturation_s = s.saturation_s;
-  const auto form =
-      s.saturation == "paper" ? control::SaturationForm::kPaper : control::SaturationForm::kBounded;
-  const auto damping = s.damping == "absolute" ? control::DampingMode::kAbsoluteVelocity
-                                               : control::DampingMode::kVelocityError;
-  kd.servo.form = form;
-  kd.servo.damping = damping;
-  kd.tracker.form = form;
-  kd.tracker.damping = damping;
-  if (s.kq) kd.tracker.k_q = *s.kq;
-  if (s.dq) kd.tracker.d_q = *s.dq;
-  kd.tracker_kind =
-      s.tracker == "stable_pd" ? control::TrackerKind::kStablePd : control::TrackerKind::kPd;
-  kd.strength_scale = s.strength_scale;
-  if (!s.y_overrides.empty()) {
-    kd.y_overrides.assign(body.num_bodies(), std::numeric_limits<double>::quiet_NaN());
-    for (const auto& [segment, y] : s.y_overrides) {
-      const auto seg = anim::SegmentFromName(segment);
-      if (!seg) continue;  // the scene parser already refused unknown names
-      const int b = body.segment_to_body[static_cast<int>(*seg)];
-      if (b >= 0) kd.y_overrides[b] = y;
-    }
-  }
-  return kd;
-}
 
 struct Recorded {
   anim::Motion simulated;  // on the character's own skeleton
@@ -88,62 +50,17 @@ int RunScene(const RunArgs& args) {
   if (!args.motion.empty()) scene->characters[0].motion = std::filesystem::absolute(args.motion);
   if (args.duration > 0) scene->duration = args.duration;
 
-  // characters: capture, body model, placement in the world
-  control::SimulationSpec spec{.timestep = scene->timestep,
-                               .gravity = scene->gravity,
-                               .ground_friction = scene->ground_friction};
+  // characters, objects and launches (scene_setup.h, shared with tandem serve)
+  auto built = BuildSimulationSpec(*scene);
+  if (!built) return Fail(built.error().message());
+  control::SimulationSpec spec = std::move(built->spec);
   std::vector<Recorded> recorded;
-  for (const io::SceneCharacter& c : scene->characters) {
-    CharacterArgs ca{
-        .mass = c.mass, .scale = c.scale.value_or(0), .yaw = c.yaw, .offset = c.offset};
-    if (c.mapping) ca.mapping = c.mapping->string();
-    auto loaded = LoadCharacter(c.name, c.motion.string(), ca);
-    if (!loaded) return Fail(loaded.error().message());
-    control::CharacterSetup setup = std::move(loaded->setup);
-    setup.start = c.start;
-    setup.loop = c.loop;
-    setup.controller = c.controller == io::SceneController::kKinematic
-                           ? control::ControllerKind::kKinematic
-                       : c.controller == io::SceneController::kRagdoll
-                           ? control::ControllerKind::kRagdoll
-                           : control::ControllerKind::kKd;
-    setup.kd = KdFromScene(c.kd, setup.body);
+  for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     Recorded r;
-    r.simulated.skeleton = setup.motion.skeleton;
+    r.simulated.skeleton = spec.characters[c].motion.skeleton;
     r.simulated.frame_rate = scene->output_rate;
-    r.file_scale = loaded->file_scale;
+    r.file_scale = built->file_scales[c];
     recorded.push_back(std::move(r));
-    spec.characters.push_back(std::move(setup));
-  }
-  // objects and their launches; aimed ones are resolved by the simulation when due
-  for (std::size_t o = 0; o < scene->objects.size(); ++o) {
-    const io::SceneObject& so = scene->objects[o];
-    physics::ObjectSpec os{.name = so.name,
-                           .shape = ShapeOf(so.shape),
-                           .mass = so.mass,
-                           .dynamic = so.dynamic,
-                           .pose = Transform{RotationVectorToQuat(so.rotation), so.position},
-                           .velocity = so.velocity,
-                           .friction = std::max(so.friction, 1e-6)};
-    os.size = so.shape == "box"       ? so.half_extents
-              : so.shape == "capsule" ? Vec3(so.radius, so.half_length, 0)
-                                      : Vec3(so.radius, 0, 0);
-    for (const io::SceneLaunch& l : so.launches) {
-      if (l.target) {
-        const auto colon = l.target->find(':');
-        const std::string who = l.target->substr(0, colon);
-        control::AimedLaunch a{
-            .object = static_cast<int>(o), .time = l.time, .from = l.from, .speed = l.speed};
-        for (std::size_t c = 0; c < scene->characters.size(); ++c) {
-          if (scene->characters[c].name == who) a.character = static_cast<int>(c);
-        }
-        if (auto seg = anim::SegmentFromName(l.target->substr(colon + 1))) a.segment = *seg;
-        spec.aimed_launches.push_back(a);
-      } else {
-        os.launches.push_back({l.time, *l.position, *l.velocity});
-      }
-    }
-    spec.objects.push_back(std::move(os));
   }
 
   auto sim = control::Simulation::Create(std::move(spec));
@@ -171,8 +88,13 @@ int RunScene(const RunArgs& args) {
   }
   csv += "\n";
   std::string events_jsonl;
+#ifdef TANDEM_WITH_SERVER
+  server::ReplayRecorder replay(*sim, scene->output_rate);  // replay.html
+#endif
+  std::vector<control::SimulationEvent> frame_events;  // since the last recorded frame
   auto record_events = [&] {
     for (const control::SimulationEvent& e : sim->TakeEvents()) {
+      frame_events.push_back(e);
       nlohmann::json j{
           {"time_s", e.time}, {"kind", e.kind}, {"who", e.character}, {"detail", e.detail}};
       events_jsonl += j.dump() + "\n";
@@ -194,6 +116,10 @@ int RunScene(const RunArgs& args) {
       recorded[c].simulated.AppendFrame(sim->SimulatedPose(c));
     }
     csv += "\n";
+#ifdef TANDEM_WITH_SERVER
+    replay.Record(*sim, frame_events);
+#endif
+    frame_events.clear();
   };
 
   const long steps = std::lround(scene->duration / scene->timestep);
@@ -265,6 +191,14 @@ int RunScene(const RunArgs& args) {
                                    {"summary.json", summary.dump(2) + "\n"}}) {
     if (auto st = io::WriteFileAtomic(out / file, text); !st) return Fail(st.error().message());
   }
+#ifdef TANDEM_WITH_SERVER
+  // the replay needs the bundled viewer; without it the run's other outputs still stand
+  if (auto html = replay.Html(TANDEM_VIEWER_DIR); !html) {
+    std::fprintf(stderr, "tandem: no replay.html: %s\n", html.error().message().c_str());
+  } else if (auto st = io::WriteFileAtomic(out / "replay.html", *html); !st) {
+    return Fail(st.error().message());
+  }
+#endif
   if (args.json) {
     std::printf("%s\n", summary.dump(2).c_str());
   } else {

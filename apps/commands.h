@@ -17,6 +17,9 @@ CommandRunner AddConvertCommand(CLI::App& app);
 CommandRunner AddModelCommand(CLI::App& app);
 // Adds `tandem run` and returns what runs it.
 CommandRunner AddRunCommand(CLI::App& app);
+// Adds `tandem serve` and `tandem perform` (built with TANDEM_BUILD_SERVER).
+CommandRunner AddServeCommand(CLI::App& app);
+CommandRunner AddPerformCommand(CLI::App& app);
 
 // Prints "tandem: <message>" on stderr and returns exit code 1.
 int Fail(const std::string& message);

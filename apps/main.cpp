@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
   add(AddConvertCommand(app));
   add(AddModelCommand(app));
   add(AddRunCommand(app));
+#ifdef TANDEM_WITH_SERVER
+  add(AddServeCommand(app));
+  add(AddPerformCommand(app));
+#endif
 
   try {
     app.parse(argc, argv);

@@ -54,3 +54,8 @@ if(TANDEM_BUILD_SERVER)
     LIBS tandem::server tandem::io Boost::headers nlohmann_json::nlohmann_json)
 endif()
 
+if(TANDEM_BUILD_SERVER)
+  tandem_add_test(serve_cli_test SOURCES server/serve_cli_test.cpp LIBS tandem::core)
+  target_compile_definitions(serve_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
+  add_dependencies(serve_cli_test tandem)
+endif()

@@ -1,0 +1,94 @@
+// tandem serve SCENE.toml [--port 8080] [--host 127.0.0.1] [--viewer DIR] [--quiet]
+#include <fmt/format.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <ctime>
+
+#include "commands.h"
+#include "scene_setup.h"
+#include "tandem/io/scene.h"
+#include "tandem/server/server.h"
+
+namespace tandem::apps {
+namespace {
+
+struct ServeArgs {
+  std::string scene;
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  std::string viewer = TANDEM_VIEWER_DIR;  // the viewer bundled at build time
+  double publish_rate = 60;
+  bool paused = false;
+  bool quiet = false;
+};
+
+int Serve(const ServeArgs& args) {
+  auto scene = io::ReadScene(args.scene);
+  if (!scene) return Fail(scene.error().message());
+  auto built = BuildSimulationSpec(*scene);
+  if (!built) return Fail(built.error().message());
+
+  // SIGINT and SIGTERM are taken by this thread only (the server's threads inherit the mask)
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  server::ServerSpec spec{.simulation = std::move(built->spec),
+                          .placements = std::move(built->placements),
+                          .host = args.host,
+                          .port = args.port,
+                          .viewer_dir = args.viewer,
+                          .publish_rate = args.publish_rate,
+                          .start_paused = args.paused};
+  auto server = server::Server::Start(std::move(spec));
+  if (!server) return Fail(server.error().message());
+  std::printf("listening on %s\n", server->url().c_str());
+  std::fflush(stdout);
+
+  // wait for a signal; every 10 s, one status line
+  int received = 0;
+  while (received <= 0) {
+    const timespec every{10, 0};
+    received = sigtimedwait(&signals, nullptr, &every);
+    if (received <= 0 && !args.quiet) {
+      const server::ServerStats s = server->stats();
+      std::fprintf(stderr,
+                   "tandem serve: sim %.1f s, real-time factor %.2f, %lld missed steps, %d "
+                   "performers, %d viewers\n",
+                   s.sim_time, s.realtime_factor, static_cast<long long>(s.missed_steps),
+                   s.performers, s.viewers);
+    }
+  }
+  server->Stop();
+  const server::ServerStats s = server->stats();
+  std::fprintf(stderr,
+               "tandem serve: %s; simulated %.2f s in %.2f s, %lld of %lld steps missed, %lld "
+               "faults\n",
+               received == SIGINT ? "interrupted" : "terminated", s.sim_time, s.wall_time,
+               static_cast<long long>(s.missed_steps),
+               static_cast<long long>(s.steps + s.missed_steps), static_cast<long long>(s.faults));
+  return 0;
+}
+
+}  // namespace
+
+CommandRunner AddServeCommand(CLI::App& app) {
+  auto args = std::make_shared<ServeArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("serve", "Run a scene in real time for performers and viewers");
+  cmd->add_option("scene", args->scene, "Scene file (TOML, docs/scene-format.md)")->required();
+  cmd->add_option("--host", args->host, "Address to bind (default 127.0.0.1: this machine only)");
+  cmd->add_option("--port", args->port, "TCP port; 0 picks a free one (printed)")
+      ->check(CLI::Range(0, 65535));
+  cmd->add_option("--viewer", args->viewer, "Folder of the web viewer to serve");
+  cmd->add_option("--publish-rate", args->publish_rate, "State messages per second [Hz]")
+      ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_flag("--paused", args->paused, "Start paused (resume from the viewer)");
+  cmd->add_flag("--quiet", args->quiet, "No periodic status line");
+  return [args] { return Serve(*args); };
+}
+
+}  // namespace tandem::apps

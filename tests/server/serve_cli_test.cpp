@@ -1,0 +1,112 @@
+// `tandem serve` as a process: the "listening on" line with --port 0, a clear error for a port
+// in use, a clean exit on SIGINT and SIGTERM.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <string>
+
+#include "mocap_data.h"
+
+namespace {
+
+struct Child {
+  pid_t pid = -1;
+  int out = -1;  // stdout
+  int err = -1;  // stderr
+};
+
+Child Spawn(const std::vector<std::string>& args) {
+  int out[2], err[2];
+  if (pipe(out) != 0 || pipe(err) != 0) return {};
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(out[1], 1);
+    dup2(err[1], 2);
+    close(out[0]);
+    close(err[0]);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(out[1]);
+  close(err[1]);
+  return {pid, out[0], err[0]};
+}
+
+// reads fd until `pattern` matches or `seconds` pass
+std::string ReadUntil(int fd, const std::string& needle, double seconds) {
+  std::string text;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (text.find(needle) == std::string::npos && std::chrono::steady_clock::now() < end) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 100) <= 0) continue;
+    char buf[512];
+    const ssize_t n = read(fd, buf, sizeof buf);
+    if (n <= 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  return text;
+}
+
+int WaitExit(pid_t pid, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  int status = 0;
+  while (std::chrono::steady_clock::now() < end) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    usleep(20000);
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return -2;  // did not exit in time
+}
+
+std::string Scene() {
+  return (tandem::testing::SourceDir() / "examples" / "ball_hit.toml").string();
+}
+
+TEST(ServeCli, ListensOnAFreePortAndStopsOnSignals) {
+  for (int sig : {SIGINT, SIGTERM}) {
+    Child c = Spawn({TANDEM_CLI_PATH, "serve", Scene(), "--port", "0", "--quiet"});
+    ASSERT_GT(c.pid, 0);
+    const std::string out = ReadUntil(c.out, "\n", 60);
+    const std::string prefix = "listening on http://127.0.0.1:";
+    const auto at = out.find(prefix);
+    ASSERT_NE(at, std::string::npos) << out << ReadUntil(c.err, "\n", 1);
+    const int port = std::atoi(out.c_str() + at + prefix.size());
+    EXPECT_GT(port, 0);
+
+    // a second server on that port: one clear line, exit 1
+    Child second = Spawn({TANDEM_CLI_PATH, "serve", Scene(), "--port", std::to_string(port)});
+    const std::string err = ReadUntil(second.err, "\n", 60);
+    EXPECT_EQ(WaitExit(second.pid, 30), 1);
+    EXPECT_NE(err.find("in use"), std::string::npos) << err;
+    EXPECT_NE(err.find(std::to_string(port)), std::string::npos) << err;
+
+    kill(c.pid, sig);
+    EXPECT_EQ(WaitExit(c.pid, 10), 0) << "signal " << sig;
+    const std::string summary = ReadUntil(c.err, "\n", 1);
+    EXPECT_NE(summary.find(sig == SIGINT ? "interrupted" : "terminated"), std::string::npos)
+        << summary;
+    close(c.out);
+    close(c.err);
+    close(second.out);
+    close(second.err);
+  }
+}
+
+TEST(ServeCli, BadSceneIsOneLine) {
+  Child c = Spawn({TANDEM_CLI_PATH, "serve", "/nonexistent/scene.toml", "--port", "0"});
+  const std::string err = ReadUntil(c.err, "\n", 30);
+  EXPECT_EQ(WaitExit(c.pid, 30), 1);
+  EXPECT_NE(err.find("scene.toml"), std::string::npos) << err;
+}
+
+}  // namespace
