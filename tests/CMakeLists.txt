@@ -54,6 +54,21 @@ if(TANDEM_BUILD_SERVER)
     LIBS tandem::server tandem::io Boost::headers nlohmann_json::nlohmann_json)
 endif()
 
+# The web viewer in headless Debian chromium (viewer/test/browser_test.mjs, playwright-core):
+# live page against `tandem serve`, then the replay.html of a short `tandem run` from file://.
+# Screenshots go to test-artifacts/viewer/.
+if(TANDEM_BUILD_SERVER AND TARGET tandem_viewer)
+  set(viewer_artifacts ${CMAKE_BINARY_DIR}/test-artifacts/viewer)
+  add_test(NAME viewer_replay_run
+           COMMAND tandem run ${PROJECT_SOURCE_DIR}/examples/ball_hit.toml -o ${viewer_artifacts}/run
+                   --duration 1 --quiet)
+  set_tests_properties(viewer_replay_run PROPERTIES FIXTURES_SETUP viewer_replay)
+  add_test(NAME viewer_browser
+           COMMAND ${TANDEM_NODE} ${PROJECT_SOURCE_DIR}/viewer/test/browser_test.mjs
+                   $<TARGET_FILE:tandem> ${PROJECT_SOURCE_DIR}/examples/ball_hit.toml
+                   ${viewer_artifacts} ${viewer_artifacts}/run/replay.html)
+  set_tests_properties(viewer_browser PROPERTIES FIXTURES_REQUIRED viewer_replay TIMEOUT 120)
+endif()
 if(TANDEM_BUILD_SERVER)
   tandem_add_test(serve_cli_test SOURCES server/serve_cli_test.cpp LIBS tandem::core)
   target_compile_definitions(serve_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")

@@ -1,0 +1,94 @@
+// Browser test of the viewer in headless Debian chromium (playwright-core, no downloaded browser):
+// `tandem serve` on a free port; the page loads, connects, renders (canvas not blank, screenshot
+// saved), a throw from the UI changes the simulated state; then, if given, a replay.html opens
+// from file:// and renders.
+// Usage: node browser_test.mjs TANDEM SCENE ARTIFACT_DIR [REPLAY_HTML]
+import { chromium } from 'playwright-core';
+import { spawn } from 'node:child_process';
+import { mkdirSync } from 'node:fs';
+import { join } from 'node:path';
+import { pathToFileURL } from 'node:url';
+
+const [tandem, sceneFile, artifacts, replayHtml] = process.argv.slice(2);
+if (!tandem || !sceneFile || !artifacts) {
+  console.error('usage: node browser_test.mjs TANDEM SCENE ARTIFACT_DIR [REPLAY_HTML]');
+  process.exit(2);
+}
+mkdirSync(artifacts, { recursive: true });
+const fail = (why) => { console.error(`browser test: FAIL: ${why}`); process.exitCode = 1; };
+const check = (ok, why) => { if (!ok) throw new Error(why); };
+
+// the server, on a port the system picks
+const server = spawn(tandem, ['serve', sceneFile, '--port', '0', '--quiet'], { stdio: ['ignore', 'pipe', 'inherit'] });
+const url = await new Promise((resolve, reject) => {
+  let out = '';
+  const timer = setTimeout(() => reject(new Error('no "listening on" within 60 s')), 60000);
+  server.stdout.on('data', (d) => {
+    out += d;
+    const m = out.match(/listening on (http:\/\/\S+)/);
+    if (m) { clearTimeout(timer); resolve(m[1]); }
+  });
+  server.on('exit', (code) => reject(new Error(`tandem serve exited with ${code}`)));
+});
+
+// the share of pixels that differ from the top-left one: 0 for a blank canvas
+async function nonBlank(page) {
+  return page.evaluate(() => {
+    const src = document.querySelector('#view canvas');
+    const c = document.createElement('canvas');
+    c.width = 160; c.height = 90;
+    const g = c.getContext('2d');
+    g.drawImage(src, 0, 0, c.width, c.height);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let differ = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - d[0]) + Math.abs(d[i + 1] - d[1]) + Math.abs(d[i + 2] - d[2]) > 24) differ++;
+    }
+    return differ / (d.length / 4);
+  });
+}
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+});
+try {
+  const page = await browser.newPage({ viewport: { width: 960, height: 600 } });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(url);
+  await page.waitForFunction(() => window.tandemState && window.tandemState.characters.length > 0, null, { timeout: 20000 });
+  await page.waitForTimeout(500);
+  const share = await nonBlank(page);
+  await page.screenshot({ path: join(artifacts, 'viewer.png') });
+  check(share > 0.02, `canvas looks blank (${(100 * share).toFixed(1)} % of pixels differ)`);
+  console.log(`viewer: rendered, ${(100 * share).toFixed(1)} % non-background pixels; screenshot in ${artifacts}/viewer.png`);
+
+  // a throw from the UI: the first projectile leaves its parking place 100 m out
+  const objects = await page.evaluate(() => window.tandemState.objects.length / 7);  // 7 numbers each
+  const ball = objects - 4;  // the server's projectile pool is last (docs/protocol.md)
+  const parked = await page.evaluate((b) => window.tandemState.objects[7 * b], ball);
+  await page.click('#throw');
+  await page.waitForFunction(([b, x0]) => Math.abs(window.tandemState.objects[7 * b] - x0) > 10,
+                             [ball, parked], { timeout: 30000 });
+  console.log('viewer: the throw button launched a ball');
+  await page.screenshot({ path: join(artifacts, 'viewer_throw.png') });
+  check(errors.length === 0, `page errors: ${errors.join('; ')}`);
+
+  if (replayHtml) {
+    const replay = await browser.newPage({ viewport: { width: 960, height: 600 } });
+    await replay.goto(pathToFileURL(replayHtml).href);
+    await replay.waitForFunction(() => window.tandemState, null, { timeout: 20000 });
+    await replay.waitForTimeout(300);
+    const rs = await nonBlank(replay);
+    await replay.screenshot({ path: join(artifacts, 'replay.png') });
+    check(rs > 0.02, `replay canvas looks blank (${(100 * rs).toFixed(1)} %)`);
+    console.log(`replay: rendered from file://, ${(100 * rs).toFixed(1)} % non-background pixels`);
+  }
+  console.log('browser test: ok');
+} catch (e) {
+  fail(e.message);
+} finally {
+  await browser.close();
+  server.kill('SIGTERM');
+}
