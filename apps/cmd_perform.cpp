@@ -87,6 +87,7 @@ int Perform(const PerformArgs& args) {
   if (ec) return Fail(fmt::format("{}: cannot resolve {}: {}", args.server, host, ec.message()));
   beast::get_lowest_layer(ws).expires_after(std::chrono::seconds(5));
   beast::get_lowest_layer(ws).connect(endpoints, ec);
+  if (!ec) beast::get_lowest_layer(ws).socket().set_option(tcp::no_delay(true), ec);
   if (!ec) ws.handshake(host + ":" + port, path, ec);
   if (ec) return Fail(fmt::format("{}: cannot connect: {}", args.server, ec.message()));
   // hello, then the welcome (or the server's reason for refusing)

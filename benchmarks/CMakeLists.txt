@@ -20,3 +20,14 @@ target_compile_definitions(physics_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PR
 target_link_libraries(physics_bench PRIVATE tandem::control tandem::physics tandem::io tandem::anim
                       tandem::core benchmark::benchmark mujoco::mujoco fmt::fmt Threads::Threads
                       tandem_build_flags)
+
+# server_bench: the live server on loopback, 4 performers and 16 viewers (docs/performance.md).
+if(TANDEM_BUILD_SERVER)
+  find_package(GTest REQUIRED)  # the tests' scene helper reports through gtest
+  add_executable(server_bench server_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
+  target_include_directories(server_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support
+                             ${PROJECT_SOURCE_DIR}/tests/server)
+  target_compile_definitions(server_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(server_bench PRIVATE tandem::server tandem::io
+                        Boost::headers Threads::Threads fmt::fmt GTest::gtest tandem_build_flags)
+endif()

@@ -118,3 +118,10 @@ awk -F, '
   END {
     for (i = 1; i <= k; ++i) printf "%-45s %10.0f steps/s  %.2fx one thread\n", order[i], r[order[i]], r[order[i]] / r[order[1]]
   }' "$physics_csv"
+
+# the live server on loopback (docs/performance.md): 4 performers, 16 viewers, 10 s
+server_binary=$1/benchmarks/server_bench
+if [ -x "$server_binary" ]; then
+  echo
+  "$server_binary" --seconds "${SERVER_SECONDS:-10}" --csv "$out/server.csv"
+fi

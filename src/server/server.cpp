@@ -100,6 +100,7 @@ struct Server::Impl {
     double rate;
   };
   std::mutex inbox_mutex;
+  std::condition_variable inbox_ready;  // wakes the simulation thread between steps
   std::deque<InFrame> frames;
   std::deque<Command> commands;
   std::vector<int> releases;
@@ -132,6 +133,7 @@ struct Server::Impl {
       ++dropped_inbox;
     }
     frames.push_back({character, std::move(frame), rate});
+    inbox_ready.notify_one();
   }
   void PushCommand(Command command) {
     std::lock_guard lock(inbox_mutex);
@@ -140,6 +142,7 @@ struct Server::Impl {
       ++dropped_inbox;
     }
     commands.push_back(std::move(command));
+    inbox_ready.notify_one();
   }
   void PushRelease(int character) {
     std::lock_guard lock(inbox_mutex);
@@ -154,6 +157,8 @@ class Session : public std::enable_shared_from_this<Session> {
   Session(Server::Impl* impl, tcp::socket socket, std::uint64_t id)
       : impl_(impl), http_(std::move(socket)), id_(id), hello_timer_(*impl->ioc) {
     boost::system::error_code ec;
+    // small messages go out at once: Nagle's algorithm with delayed acks holds them ~40 ms
+    beast::get_lowest_layer(http_).socket().set_option(tcp::no_delay(true), ec);
     const auto ep = beast::get_lowest_layer(http_).socket().remote_endpoint(ec);
     remote_ = ec ? "?" : fmt::format("{}:{}", ep.address().to_string(), ep.port());
   }
@@ -635,13 +640,14 @@ void Server::Impl::CloseAll() {
 
 void Server::Impl::SimLoop() {
   const double dt = spec.simulation.timestep;
-  const auto step = Seconds(dt);
-  const auto publish_period = Seconds(1.0 / spec.publish_rate);
+  const auto step = std::chrono::duration_cast<Clock::duration>(Seconds(dt));
+  const auto publish_period =
+      std::chrono::duration_cast<Clock::duration>(Seconds(1.0 / spec.publish_rate));
   const auto min_interval = Seconds(spec.min_publish_interval);
   bool paused = spec.start_paused;
   int pending_steps = 0;
   std::uint64_t publish_seq = 0;
-  Clock::time_point next = Clock::now();
+  Clock::time_point next = Clock::now();  // the next physics step is due
   Clock::time_point next_publish = next;
   Clock::time_point last_publish = next - publish_period;
   // real-time factor over windows of half a second
@@ -654,7 +660,8 @@ void Server::Impl::SimLoop() {
   std::vector<int> in_releases;
   std::vector<std::pair<int, std::int64_t>> acks;
   while (!stopping) {
-    // sense: performer frames, commands and departures since the last step
+    // sense: performer frames, commands and departures; a frame enters the target (and the
+    // viewers' state) as soon as it arrives, not at the next step
     {
       std::lock_guard lock(inbox_mutex);
       in_frames.swap(frames);
@@ -685,10 +692,11 @@ void Server::Impl::SimLoop() {
     }
     in_commands.clear();
 
-    // step, unless paused; single steps while paused run at once, and are published at once
-    const bool run = !paused;
+    // step when due, unless paused; single steps while paused run (and publish) at once
+    Clock::time_point now = Clock::now();
     const bool stepped = paused && pending_steps > 0;
-    for (int n = run ? 1 : std::exchange(pending_steps, 0); n > 0; --n) {
+    const int n = paused ? std::exchange(pending_steps, 0) : now >= next ? 1 : 0;
+    for (int k = 0; k < n; ++k) {
       live->Step();
       ++steps;
     }
@@ -696,7 +704,7 @@ void Server::Impl::SimLoop() {
     if (!acks.empty()) Ack(acks, live->time());
 
     // publish on the 60 Hz grid, or early when a performer frame is in
-    Clock::time_point now = Clock::now();
+    now = Clock::now();
     const bool due = now >= next_publish || stepped;
     const bool early =
         spec.publish_on_input && input_since_publish && now - last_publish >= min_interval;
@@ -708,7 +716,7 @@ void Server::Impl::SimLoop() {
       last_publish = now;
       input_since_publish = false;
       if (due) {
-        next_publish += std::chrono::duration_cast<Clock::duration>(publish_period);
+        next_publish += publish_period;
         if (next_publish < now) next_publish = now + publish_period;
       }
     }
@@ -719,16 +727,22 @@ void Server::Impl::SimLoop() {
     }
 
     // pace against the wall clock; far behind, skip ahead and count the steps missed
-    if (!run) {
+    if (paused) {
       next = now + step;
-    } else {
-      next += std::chrono::duration_cast<Clock::duration>(step);
+    } else if (n > 0) {
+      next += step;
       if (now - next > Seconds(kMaxLag)) {
         missed += static_cast<std::int64_t>(std::chrono::duration<double>(now - next).count() / dt);
         next = now;
       }
     }
-    std::this_thread::sleep_until(next);
+    // sleep until the next step or publish, or until a frame or command arrives
+    const Clock::time_point wake =
+        input_since_publish ? std::min(next, last_publish + min_interval) : next;
+    std::unique_lock lock(inbox_mutex);
+    inbox_ready.wait_until(lock, wake, [&] {
+      return stopping || !frames.empty() || !commands.empty() || !releases.empty();
+    });
   }
 }
 
@@ -815,6 +829,7 @@ void Server::Stop() {
   Impl& i = *impl_;
   std::call_once(i.stop_once, [&i] {
     i.stopping = true;
+    i.inbox_ready.notify_all();
     if (i.sim_thread.joinable()) i.sim_thread.join();
     // close every connection politely, then give the closes half a second
     net::post(*i.ioc, [&i] { i.CloseAll(); });

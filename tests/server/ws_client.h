@@ -31,6 +31,7 @@ class WsClient {
     tcp.connect(boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"),
                                                static_cast<unsigned short>(port)),
                 ec);
+    if (!ec) tcp.socket().set_option(boost::asio::ip::tcp::no_delay(true), ec);
     if (!ec) ws_->handshake("127.0.0.1:" + std::to_string(port), path, ec);
     tcp.expires_never();
     ws_->read_message_max(64 << 20);
