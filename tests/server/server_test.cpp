@@ -285,7 +285,14 @@ TEST_F(ServerTest, IdleAndHalfOpenConnectionsAreDropped) {
   // a viewer that joins, then stops reading (so never answers pings): half-open to the server
   WsClient half;
   JoinViewer(half);
-  std::this_thread::sleep_for(1800ms);
+  // each is dropped after its timeout (0.5 s, 0.5 s, 1 s); a loaded machine may be late
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  while (std::chrono::steady_clock::now() < end &&
+         (LogCount("idle connection") < 1 || LogCount("no hello") < 1 ||
+          LogCount("idle or half-open") < 1 || server_->stats().viewers > 0)) {
+    std::this_thread::sleep_for(50ms);
+  }
+  std::this_thread::sleep_for(200ms);  // and nothing more is logged for them
   EXPECT_EQ(LogCount("idle connection"), 1) << Log();
   EXPECT_EQ(LogCount("no hello"), 1) << Log();
   EXPECT_EQ(LogCount("idle or half-open"), 1) << Log();
