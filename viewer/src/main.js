@@ -224,6 +224,9 @@ const bodyName = () => (selected ? world.characters[selected.character].names[se
 // replay: a timeline over recorded states
 function startReplay() {
   $('status').textContent = 'replay';
+  // a recording: no server to throw, push or tune
+  for (const id of ['throw', 'push', 'alpha', 'kp', 'kq', 'y']) $(id).closest('div, label').style.display = 'none';
+  $('pause').textContent = 'play/pause';
   buildScene(replay.scene);
   const scrub = $('scrub');
   $('timeline').style.display = 'block';
