@@ -22,6 +22,9 @@ CommandRunner AddCipcCommand(CLI::App& app);
 
 // Adds `tandem recognize train|run|eval` and returns what runs it.
 CommandRunner AddRecognizeCommand(CLI::App& app);
+// Adds `tandem serve` and `tandem perform` (built with TANDEM_BUILD_SERVER).
+CommandRunner AddServeCommand(CLI::App& app);
+CommandRunner AddPerformCommand(CLI::App& app);
 
 // Prints "tandem: <message>" on stderr and returns exit code 1.
 int Fail(const std::string& message);

@@ -27,6 +27,10 @@ int main(int argc, char** argv) {
   add(AddRunCommand(app));
   add(AddCipcCommand(app));
   add(AddRecognizeCommand(app));
+#ifdef TANDEM_WITH_SERVER
+  add(AddServeCommand(app));
+  add(AddPerformCommand(app));
+#endif
 
   try {
     app.parse(argc, argv);

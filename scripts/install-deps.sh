@@ -11,7 +11,11 @@ packages=(
   libassimp-dev
   libmujoco-dev libqhull-dev
   libceres-dev
+  libboost-dev
+  nodejs chromium
 )
+# npm ships with nodesource's nodejs; Debian's own nodejs needs the separate npm package
+if ! command -v npm >/dev/null 2>&1; then packages+=(npm); fi
 
 missing=()
 for p in "${packages[@]}"; do
