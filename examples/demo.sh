@@ -18,5 +18,5 @@ echo
 echo "== tandem run examples/ball_hit.toml"
 "$tandem" run "$here/ball_hit.toml" -o "$out/ball_hit"
 echo
-echo "demo output: $out/ball_hit (actor.bvh, actor.glb, metrics.csv, summary.json, events.jsonl)"
+echo "demo output: $out/ball_hit (replay.html: open it in a browser; actor.bvh, actor.glb, metrics.csv, summary.json, events.jsonl)"
 echo "             and $out/walk_wave.glb (Blender: File > Import > glTF 2.0; or any glTF viewer)"

@@ -116,9 +116,16 @@ void KinematicTrack::Sample(const anim::BodyModel& model, const anim::Motion& mo
   };
   out.bodies_w.resize(n);
   for (int b = 0; b < n; ++b) {
-    out.bodies_w[b] =
-        Transform{before_.bodies_w[b].rotation.slerp(u, after_.bodies_w[b].rotation),
-                  (1 - u) * before_.bodies_w[b].translation + u * after_.bodies_w[b].translation};
+    // nlerp: between neighbouring frames a body turns by little (0.1 rad at most in the shared
+    // captures), where nlerp differs from slerp by under 1e-4 rad and needs no acos or sin
+    const Quat& qa = before_.bodies_w[b].rotation;
+    const Quat& qb = after_.bodies_w[b].rotation;
+    const double sign = qa.coeffs().dot(qb.coeffs()) < 0 ? -1.0 : 1.0;
+    Quat q;
+    q.coeffs() = (1 - u) * qa.coeffs() + (sign * u) * qb.coeffs();
+    q.normalize();
+    out.bodies_w[b] = Transform{
+        q, (1 - u) * before_.bodies_w[b].translation + u * after_.bodies_w[b].translation};
   }
   blend(before_.linear_velocities_w, after_.linear_velocities_w, out.linear_velocities_w);
   blend(before_.angular_velocities_w, after_.angular_velocities_w, out.angular_velocities_w);

@@ -203,7 +203,7 @@ KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Mo
 
 // SampleKinematicState at every time step, at the cost of an interpolation: the states at the
 // motion's frames are computed once each and blended between the two frames around t (positions,
-// velocities and accelerations linearly, rotations by slerp), with velocities and accelerations
+// velocities and accelerations linearly, rotations by nlerp), with velocities and accelerations
 // from differences between frames. A 1 kHz loop over a 120 Hz capture then runs 3 forward
 // kinematics passes per 8 steps instead of per step. Keeps only the two frames in use.
 //
