@@ -1,6 +1,6 @@
 include(GoogleTest)
 
-add_library(tandem_test_support STATIC support/mocap_data.cpp)
+add_library(tandem_test_support STATIC support/mocap_data.cpp support/cli_run.cpp)
 target_include_directories(tandem_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(tandem_test_support PRIVATE
   TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")

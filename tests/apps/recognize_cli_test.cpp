@@ -2,9 +2,8 @@
 // issue-5 acceptance figures on the shared captures (examples/recognition/*.toml, with their
 // relative clip paths pointed at MocapDir()).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
+#include <unistd.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,43 +11,18 @@
 #include <sstream>
 #include <string>
 
+#include "cli_run.h"
 #include "mocap_data.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+using tandem::testing::CliRun;
 
-std::string Quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+std::string Quote(const std::string& s) { return tandem::testing::ShellQuote(s); }
 
-CliRun Tandem(const std::string& args) {
-  const fs::path err_file =
-      fs::temp_directory_path() / ("tandem_recognize_err_" + std::to_string(::getpid()));
-  const std::string cmd = Quote(TANDEM_CLI_PATH) + " " + args + " 2>" + Quote(err_file.string());
-  CliRun run;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) run.out.append(buf.data(), n);
-  const int status = ::pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  if (FILE* f = std::fopen(err_file.c_str(), "r")) {
-    while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) run.err.append(buf.data(), n);
-    std::fclose(f);
-  }
-  fs::remove(err_file);
-  return run;
-}
+CliRun Tandem(const std::string& args) { return tandem::testing::RunCli(TANDEM_CLI_PATH, args); }
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p);
