@@ -12,12 +12,13 @@ namespace tandem::control {
 HitResponse::HitResponse(std::span<const int> parents, const HitResponseParams& params)
     : params_(params) {
   const std::size_t n = parents.size();
-  std::vector<bool> source(n, false);
+  // tree distances from each body: the support rule's search with that body as the only source
+  SupportRule rule(parents);
+  const std::unique_ptr<bool[]> source = std::make_unique<bool[]>(n);  // zeroed
+  distances_.assign(n, std::vector<int>(n));
   for (std::size_t b = 0; b < n; ++b) {
     source[b] = true;
-    const std::unique_ptr<bool[]> flags = std::make_unique<bool[]>(n);
-    std::copy(source.begin(), source.end(), flags.get());
-    distances_.push_back(SupportDistances(parents, {flags.get(), n}));
+    rule.Distances({source.get(), n}, distances_[b]);
     source[b] = false;
   }
   accumulated_.assign(n, 0.0);
