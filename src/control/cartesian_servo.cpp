@@ -56,7 +56,7 @@ Vec3 OrientationServoTorque(const CartesianServoParams& params, const Quat& targ
                             const Vec3& angular_velocity, double y) {
   if (!params.track_orientation) return Vec3::Zero();
   // world-frame error: the rotation taking the current orientation onto the target
-  const Vec3 error = QuatToRotationVector((target * rotation.conjugate()).normalized());
+  const Vec3 error = QuatToRotationVector(target * rotation.conjugate());
   const Vec3 spring =
       SaturatedSpring(error, params.k_r, params.max_torque, params.s_r, params.form);
   return ClampWeight(y) *

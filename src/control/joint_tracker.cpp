@@ -34,7 +34,7 @@ double WrapAngle(double angle) {
 
 Vec3 BallJointError(const Quat& current, const Quat& target) {
   // q_hat = q q_rel, so q_rel rotates in the child frame of the current pose
-  return QuatToRotationVector((current.conjugate() * target).normalized());
+  return QuatToRotationVector(current.conjugate() * target);
 }
 
 double HingeJointError(double current, double target) { return WrapAngle(target - current); }

@@ -16,19 +16,22 @@ Vec3 QuatToRotationVector(const Quat& q_in) {
   // q and -q are the same rotation; pick w >= 0 so the angle is in [0, pi].
   Quat q = q_in.w() < 0 ? Quat(-q_in.w(), -q_in.x(), -q_in.y(), -q_in.z()) : q_in;
   const Vec3 v = q.vec();
-  const double s = v.norm();
-  if (s < 1e-12) return 2.0 * v / std::max(q.w(), 1e-300);  // first-order: log q ~ v / w
-  if (s < 0.1 * q.w()) {
+  const double s2 = v.squaredNorm();
+  if (s2 < 1e-24) return 2.0 * v / std::max(q.w(), 1e-300);  // first-order: log q ~ v / w
+  if (s2 < 0.01 * q.w() * q.w()) {
     // angle / s = 2 atan(z) / s with z = s / w < 0.1: the series to z^15 is exact to 1e-17
-    // relative and spares the atan2 of the many small rotations a tracking loop takes
-    const double z = s / q.w(), z2 = z * z;
+    // relative and spares the square root and the atan2 of the many small rotations a tracking
+    // loop takes (it needs only z^2)
+    const double inv_w = 1.0 / q.w();
+    const double z2 = s2 * inv_w * inv_w;
     const double atan_over_z =
         1 +
         z2 * (-1.0 / 3 +
               z2 * (1.0 / 5 + z2 * (-1.0 / 7 + z2 * (1.0 / 9 + z2 * (-1.0 / 11 +
                                                                      z2 * (1.0 / 13 - z2 / 15))))));
-    return v * (2.0 * atan_over_z / q.w());
+    return v * (2.0 * atan_over_z * inv_w);
   }
+  const double s = std::sqrt(s2);
   const double angle = 2.0 * std::atan2(s, q.w());
   return v * (angle / s);
 }

@@ -47,32 +47,38 @@ KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Mo
   return s;
 }
 
-namespace {
+// The body transforms at frame g (clamped to the clip), from the cache when they were computed
+// for a neighbouring frame's state: consecutive frames g-1, g, g+1, g+2 fall in distinct slots.
+const std::vector<Transform>& KinematicTrack::FrameBodies(const anim::BodyModel& model,
+                                                          const anim::Motion& motion, int g) {
+  g = std::clamp(g, 0, std::max(motion.num_frames - 1, 0));
+  CachedBodies& slot = cache_[static_cast<std::size_t>(g) % cache_.size()];
+  if (slot.frame != g) {
+    anim::SampleMotion(motion, g / motion.frame_rate, pose_);
+    slot.bodies = anim::BodyTransforms(model, anim::ForwardKinematics(motion.skeleton, pose_));
+    slot.frame = g;
+  }
+  return slot.bodies;
+}
 
 // The state at frame f with the frame-level differences: velocities central over f - 1 and
 // f + 1 (one-sided at the clip's ends), accelerations by second differences (zero at the ends).
 // Interpolated between frames these are the smooth motion through the frames; differences over a
 // short h (SampleKinematicState) would instead see the kinks of frame-to-frame slerp, and an
 // acceleration spike at a frame spread over the whole frame interval would overshoot.
-KinematicState FrameState(const anim::BodyModel& model, const anim::Motion& motion, int f) {
+void KinematicTrack::FrameState(const anim::BodyModel& model, const anim::Motion& motion, int f,
+                                KinematicState& s) {
   const int last = std::max(motion.num_frames - 1, 0);
-  const auto bodies_at = [&](int g) {
-    g = std::clamp(g, 0, last);
-    return anim::BodyTransforms(
-        model, anim::ForwardKinematics(motion.skeleton,
-                                       anim::SampleMotion(motion, g / motion.frame_rate)));
-  };
-  KinematicState s;
-  s.bodies_w = bodies_at(f);
   const int n = model.num_bodies();
+  s.bodies_w = FrameBodies(model, motion, f);
   s.linear_velocities_w.assign(n, Vec3::Zero());
   s.angular_velocities_w.assign(n, Vec3::Zero());
   s.com_accelerations_w.assign(n, Vec3::Zero());
   s.angular_accelerations_w.assign(n, Vec3::Zero());
-  if (last == 0) return s;
+  if (last == 0) return;
   const int f0 = std::max(f - 1, 0), f1 = std::min(f + 1, last);
-  const auto before = bodies_at(f0);
-  const auto after = bodies_at(f1);
+  const std::vector<Transform>& before = FrameBodies(model, motion, f0);
+  const std::vector<Transform>& after = FrameBodies(model, motion, f1);
   const double dt = 1.0 / motion.frame_rate;
   const double span = (f1 - f0) * dt;
   const bool central = f0 < f && f < f1;
@@ -88,10 +94,7 @@ KinematicState FrameState(const anim::BodyModel& model, const anim::Motion& moti
     const Vec3 w1 = QuatToRotationVector(after[b].rotation * s.bodies_w[b].rotation.conjugate());
     s.angular_accelerations_w[b] = (w1 - w0) / (dt * dt);
   }
-  return s;
 }
-
-}  // namespace
 
 void KinematicTrack::Sample(const anim::BodyModel& model, const anim::Motion& motion, double t,
                             KinematicState& out) {
@@ -103,9 +106,9 @@ void KinematicTrack::Sample(const anim::BodyModel& model, const anim::Motion& mo
     if (frame_ >= 0 && frame == frame_ + 1) {
       std::swap(before_, after_);
     } else {
-      before_ = FrameState(model, motion, frame);
+      FrameState(model, motion, frame, before_);
     }
-    after_ = FrameState(model, motion, std::min(frame + 1, last));
+    FrameState(model, motion, std::min(frame + 1, last), after_);
     frame_ = frame;
   }
   const int n = static_cast<int>(before_.bodies_w.size());

@@ -30,6 +30,21 @@ TEST(MathTest, RotationVectorSeriesMatchesAtan2) {
   }
 }
 
+// Callers pass products of unit quaternions without normalizing them (the servo and the joint
+// tracker, every step): a scaled quaternion must give the same rotation vector, on the series
+// branch, the atan2 branch and the first-order one.
+TEST(MathTest, RotationVectorIgnoresQuaternionScale) {
+  for (double angle : {1e-13, 1e-6, 0.05, 0.19, 0.21, 1.0, 3.0}) {
+    const Vec3 v = Vec3(0.36, -0.48, 0.8) * angle;
+    const Quat q = RotationVectorToQuat(v);
+    for (double scale : {1.0 - 1e-9, 1.0 + 1e-9, 0.5, 3.0}) {
+      const Quat scaled(scale * q.w(), scale * q.x(), scale * q.y(), scale * q.z());
+      EXPECT_LT((QuatToRotationVector(scaled) - v).norm(), 1e-12 * std::max(1.0, angle))
+          << angle << " " << scale;
+    }
+  }
+}
+
 TEST(MathTest, RotationVectorTakesShortArcForNegatedQuaternion) {
   const Quat q = RotationVectorToQuat(Vec3(0.3, 0, 0));
   const Quat neg(-q.w(), -q.x(), -q.y(), -q.z());

@@ -33,7 +33,9 @@ struct Transform {
 };
 
 // Rotation vector (axis * angle [rad]) of a unit quaternion, angle in [0, pi]: the logarithm
-// map times two. Takes the short way round (q and -q give the same result).
+// map times two. Takes the short way round (q and -q give the same result). The result depends
+// only on the ratios of q's components, so any non-zero multiple of a unit quaternion (a product
+// of unit quaternions that rounding has moved off the sphere) needs no normalizing first.
 Vec3 QuatToRotationVector(const Quat& q);
 
 // Unit quaternion of a rotation vector (axis * angle [rad]): the exponential map.

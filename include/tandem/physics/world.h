@@ -13,6 +13,7 @@
 //   const auto state = world->GetCharacterState(0);
 #pragma once
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <span>
@@ -205,7 +206,8 @@ KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Mo
 // motion's frames are computed once each and blended between the two frames around t (positions,
 // velocities and accelerations linearly, rotations by nlerp), with velocities and accelerations
 // from differences between frames. A 1 kHz loop over a 120 Hz capture then runs 3 forward
-// kinematics passes per 8 steps instead of per step. Keeps only the two frames in use.
+// kinematics pass per 8 steps instead of three per step. Keeps the two frames in use and the
+// body transforms of the four frames their differences need.
 //
 // Usage:
 //   KinematicTrack track;
@@ -218,8 +220,19 @@ class KinematicTrack {
               KinematicState& out);
 
  private:
+  struct CachedBodies {
+    int frame = -1;
+    std::vector<Transform> bodies;
+  };
+  const std::vector<Transform>& FrameBodies(const anim::BodyModel& model,
+                                            const anim::Motion& motion, int g);
+  void FrameState(const anim::BodyModel& model, const anim::Motion& motion, int f,
+                  KinematicState& s);
+
   int frame_ = -1;  // the frame in before_; after_ holds frame_ + 1
   KinematicState before_, after_;
+  std::array<CachedBodies, 4> cache_;  // frames g at slot g % 4
+  anim::Pose pose_;                    // scratch for the sampled pose
 };
 
 }  // namespace tandem::physics
