@@ -7,6 +7,7 @@
 
 #include "tandem/anim/kinematics.h"
 #include "tandem/anim/sampling.h"
+#include "tandem/core/assert.h"
 
 namespace tandem::control {
 namespace {
@@ -86,6 +87,7 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   sim.metrics_.resize(n);
   sim.targets_.resize(n);
   sim.tracks_.resize(n);
+  sim.external_.resize(n);
   sim.states_.resize(n);
   sim.touching_.resize(n);
   sim.touched_.resize(n);
@@ -124,42 +126,24 @@ double Simulation::MotionTime(int c, double t) const {
 void Simulation::Step() {
   const double t_next = world_.time() + spec_.timestep;
 
-  // aimed launches: from beside the body, ballistic, leading the body's own motion
+  // aimed launches that are due
   for (std::size_t i = 0; i < spec_.aimed_launches.size(); ++i) {
     const AimedLaunch& a = spec_.aimed_launches[i];
     if (aimed_done_[i] || a.time > world_.time() + 0.5 * spec_.timestep) continue;
     aimed_done_[i] = true;
-    const physics::CharacterState& s = states_[a.character];
     const int b = spec_.characters[a.character].body.segment_to_body[static_cast<int>(a.segment)];
-    if (b < 0) continue;
-    const Vec3 aim = s.com_positions_w[b];
-    // `from` is in the character's frame: x forward, y to its left, z up
-    const anim::BodyModel& body = spec_.characters[a.character].body;
-    const auto at = [&](anim::Segment seg) {
-      return s.bodies.bodies_w[body.segment_to_body[static_cast<int>(seg)]].translation;
-    };
-    Vec3 left = at(anim::Segment::kThighLeft) - at(anim::Segment::kThighRight);
-    left.z() = 0;
-    left = left.norm() > 1e-6 ? Vec3(left.normalized()) : Vec3::UnitY();
-    const Vec3 forward = left.cross(Vec3::UnitZ());
-    const Vec3 start = aim + a.from.x() * forward + a.from.y() * left + a.from.z() * Vec3::UnitZ();
-    // a ballistic throw at the body where it will be, launched at `speed`: fixed-point on the
-    // flight time, since the lead and the gravity drop change the distance
-    double flight = (start - aim).norm() / a.speed;
-    Vec3 velocity = Vec3::Zero();
-    for (int k = 0; k < 8; ++k) {
-      const Vec3 hit = aim + s.bodies.linear_velocities_w[b] * flight;
-      velocity = (hit - start) / flight - 0.5 * spec_.gravity * flight;
-      flight *= velocity.norm() / a.speed;
-    }
-    world_.LaunchObject(a.object, start, velocity);
+    if (b >= 0) Throw(a.object, a.character, b, a.from, a.speed);
   }
 
   // the contacts of the last step (a launch above changes no contact)
   const std::span<const physics::Contact> contacts = world_.Contacts();
   for (int c = 0; c < num_characters(); ++c) {
     const CharacterSetup& setup = spec_.characters[c];
-    tracks_[c].Sample(setup.body, setup.motion, MotionTime(c, t_next), targets_[c]);
+    if (external_[c]) {
+      targets_[c] = *external_[c];
+    } else {
+      tracks_[c].Sample(setup.body, setup.motion, MotionTime(c, t_next), targets_[c]);
+    }
     world_.SetKinematicTarget(c, targets_[c]);
     if (controllers_[c] && !world_.kinematic(c)) {
       controllers_[c]->Apply(world_, c, states_[c], targets_[c], contacts);
@@ -177,6 +161,52 @@ void Simulation::Step() {
     world_.GetCharacterState(c, states_[c]);
     Measure(c, world_.Contacts());
   }
+}
+
+void Simulation::Throw(int object, int c, int b, const Vec3& from, double speed) {
+  TANDEM_ASSERT(object >= 0 && object < static_cast<int>(spec_.objects.size()) &&
+                    spec_.objects[object].dynamic && speed > 0,
+                "a throw needs a dynamic object and a speed > 0");
+  const physics::CharacterState& s = states_[c];
+  const anim::BodyModel& body = spec_.characters[c].body;
+  const auto at = [&](anim::Segment seg) {
+    return s.bodies.bodies_w[body.segment_to_body[static_cast<int>(seg)]].translation;
+  };
+  Vec3 left = at(anim::Segment::kThighLeft) - at(anim::Segment::kThighRight);
+  left.z() = 0;
+  left = left.norm() > 1e-6 ? Vec3(left.normalized()) : Vec3::UnitY();
+  const Vec3 forward = left.cross(Vec3::UnitZ());
+  const Vec3 aim = s.com_positions_w[b];
+  const Vec3 start = aim + from.x() * forward + from.y() * left + from.z() * Vec3::UnitZ();
+  // a ballistic throw at the body where it will be: fixed-point on the flight time, since the
+  // lead and the gravity drop change the distance
+  double flight = std::max((start - aim).norm(), 0.05) / speed;
+  Vec3 velocity = Vec3::Zero();
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 hit = aim + s.bodies.linear_velocities_w[b] * flight;
+    velocity = (hit - start) / flight - 0.5 * spec_.gravity * flight;
+    flight *= velocity.norm() / speed;
+  }
+  world_.LaunchObject(object, start, velocity);
+}
+
+void Simulation::SetExternalTarget(int c, const physics::KinematicState& target) {
+  TANDEM_ASSERT(static_cast<int>(target.bodies_w.size()) == spec_.characters[c].body.num_bodies(),
+                "external target does not match the character");
+  external_[c] = target;
+}
+
+void Simulation::ClearExternalTarget(int c) { external_[c].reset(); }
+
+void Simulation::SetKdParams(int c, KdParams params) {
+  CharacterSetup& setup = spec_.characters[c];
+  params.timestep = spec_.timestep;
+  setup.kd = params;
+  if (controllers_[c]) controllers_[c].emplace(setup.body, params);
+}
+
+const KdParams* Simulation::kd_params(int c) const {
+  return controllers_[c] ? &spec_.characters[c].kd : nullptr;
 }
 
 void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {

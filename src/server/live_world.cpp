@@ -37,83 +37,54 @@ Result<LiveWorld> LiveWorld::Create(control::SimulationSpec spec,
         .pose = Transform{Quat::Identity(), Vec3(100 + 2 * i, 100, kProjectileRadius)}};
     spec.objects.push_back(o);
   }
-  live.spec_ = std::move(spec);
   live.placements_ = std::move(placements);
-  const int n = live.num_characters();
-  live.live_.resize(n);
-  for (int c = 0; c < n; ++c) {
-    live.kd_.push_back(live.spec_.characters[c].kd);
-    live.kd_.back().timestep = live.spec_.timestep;
-    live.live_[c].frames.skeleton = live.spec_.characters[c].motion.skeleton;
+  live.live_.resize(spec.characters.size());
+  for (std::size_t c = 0; c < spec.characters.size(); ++c) {
+    live.live_[c].frames.skeleton = spec.characters[c].motion.skeleton;
   }
-  if (auto st = live.Build(); !st) return st.error();
+  if (auto st = live.Build(std::move(spec)); !st) return st.error();
   return live;
 }
 
-// (re)builds the world and controllers from the spec; live targets are kept
-Status LiveWorld::Build() {
-  physics::WorldSpec ws{.timestep = spec_.timestep,
-                        .gravity = spec_.gravity,
-                        .ground_friction = spec_.ground_friction};
-  for (const control::CharacterSetup& c : spec_.characters) {
-    if (c.motion.num_frames < 1) {
-      return Error{"cannot start the live world", c.name, "the character's motion is empty"};
-    }
-    ws.characters.push_back(
-        physics::CharacterSpec{.name = c.name, .body = c.body, .joint_damping = c.joint_damping});
-  }
-  ws.objects = spec_.objects;
-  world_.reset();
-  auto world = physics::World::Create(ws);
-  if (!world) return world.error();
-  world_.emplace(std::move(*world));
-  const int n = num_characters();
-  controllers_.clear();
-  controllers_.resize(n);
-  targets_.assign(n, {});
-  errors_.assign(n, 0.0);
+// (re)builds the simulation; live targets are kept, and live characters start on them
+Status LiveWorld::Build(control::SimulationSpec spec) {
+  auto sim = control::Simulation::Create(std::move(spec));
+  if (!sim) return Error{"cannot start the live world", sim.error().where, sim.error().why};
+  sim_.emplace(std::move(*sim));
   pushes_.clear();
-  aimed_done_.assign(spec_.aimed_launches.size(), false);
-  for (int c = 0; c < n; ++c) {
-    const control::CharacterSetup& setup = spec_.characters[c];
-    if (setup.controller == control::ControllerKind::kKd)
-      controllers_[c].emplace(setup.body, kd_[c]);
+  for (int c = 0; c < num_characters(); ++c) {
+    if (live_[c].frames.num_frames == 0) continue;
     UpdateTarget(c);
-    world_->SetKinematicTarget(c, targets_[c]);
-    world_->SetCharacterState(c, targets_[c]);
-    world_->SetKinematic(c, setup.controller == control::ControllerKind::kKinematic);
+    sim_->world().SetCharacterState(c, *live_target_);
   }
   return {};
 }
 
 int LiveWorld::FindCharacter(const std::string& name) const {
   for (int c = 0; c < num_characters(); ++c) {
-    if (spec_.characters[c].name == name) return c;
+    if (spec().characters[c].name == name) return c;
   }
   return -1;
 }
 
 int LiveWorld::num_joints(int character) const {
-  return spec_.characters[character].motion.num_joints();
+  return spec().characters[character].motion.num_joints();
 }
 
 void LiveWorld::UpdateTarget(int c) {
-  const control::CharacterSetup& setup = spec_.characters[c];
   const Live& l = live_[c];
-  if (l.frames.num_frames > 0) {
-    // the newest live frame, moving as the last frames moved
-    targets_[c] = physics::SampleKinematicState(setup.body, l.frames, l.frames.duration());
+  if (l.frames.num_frames == 0) {
+    sim_->ClearExternalTarget(c);
     return;
   }
-  const double duration = setup.motion.duration();
-  double m = setup.start + (world_ ? world_->time() + spec_.timestep : 0.0);
-  if (setup.loop && duration > 0) m = std::fmod(m, duration);
-  targets_[c] =
-      physics::SampleKinematicState(setup.body, setup.motion, std::clamp(m, 0.0, duration));
+  // the newest live frame, moving as the last frames moved
+  live_target_ =
+      physics::SampleKinematicState(spec().characters[c].body, l.frames, l.frames.duration());
+  sim_->SetExternalTarget(c, *live_target_);
 }
 
 void LiveWorld::SetLivePose(int c, const PoseFrame& frame, double rate) {
-  const control::CharacterSetup& setup = spec_.characters[c];
+  const control::CharacterSetup& setup = spec().characters[c];
   Live& l = live_[c];
   if (!l.active) {
     events_.push_back({"performer", time(), setup.name, "live pose stream started"});
@@ -161,17 +132,17 @@ void LiveWorld::ReleaseLive(int c) {
   }
   UpdateTarget(c);
   events_.push_back(
-      {"performer", time(), spec_.characters[c].name, "performer left; holding the last pose"});
+      {"performer", time(), spec().characters[c].name, "performer left; holding the last pose"});
 }
 
 int LiveWorld::FindBody(int c, const std::string& name, Error& error) const {
   const auto seg = anim::SegmentFromName(name);
-  const int b = seg ? spec_.characters[c].body.segment_to_body[static_cast<int>(*seg)] : -1;
+  const int b = seg ? spec().characters[c].body.segment_to_body[static_cast<int>(*seg)] : -1;
   if (b < 0) {
     error = Error{"bad control command", "body",
                   fmt::format("\"{}\" is not a body of {} (use segment names: pelvis, thorax, "
                               "head, hand_l, ...)",
-                              name, spec_.characters[c].name)};
+                              name, spec().characters[c].name)};
   }
   return b;
 }
@@ -192,8 +163,8 @@ Status LiveWorld::Apply(const Command& command) {
     if (b < 0) return e;
     const int object = first_projectile_ + next_projectile_;
     next_projectile_ = (next_projectile_ + 1) % kProjectiles;
-    Throw(*c, b, t->from, t->speed, object);
-    events_.push_back({"throw", time(), spec_.objects[object].name,
+    sim_->Throw(object, *c, b, t->from, t->speed);
+    events_.push_back({"throw", time(), spec().objects[object].name,
                        fmt::format("at {}:{} at {:.1f} m/s", t->character, t->body, t->speed)});
     return {};
   }
@@ -212,107 +183,66 @@ Status LiveWorld::Apply(const Command& command) {
   if (const auto* s = std::get_if<SetCommand>(&command)) {
     auto c = character(s->character);
     if (!c) return c.error();
-    control::KdParams& kd = kd_[*c];
+    const control::KdParams* current = sim_->kd_params(*c);
+    if (!current) {
+      return Error{"bad control command", "character",
+                   fmt::format("\"{}\" is not under the KD controller", s->character)};
+    }
+    control::KdParams kd = *current;
     if (s->alpha) kd.support.alpha = *s->alpha;
     if (s->y) kd.fixed_y = *s->y;
     if (s->kp) kd.k_p = *s->kp;
     if (s->dp) kd.d_p = *s->dp;
     if (s->kq) kd.tracker.k_q = *s->kq;
     if (s->dq) kd.tracker.d_q = *s->dq;
-    if (controllers_[*c]) controllers_[*c].emplace(spec_.characters[*c].body, kd);
+    sim_->SetKdParams(*c, kd);
     events_.push_back({"set", time(), s->character,
                        fmt::format("alpha {:.2f}, y {}", kd.support.alpha,
                                    kd.fixed_y ? fmt::format("{:.2f}", *kd.fixed_y) : "rule")});
     return {};
   }
   if (std::holds_alternative<ResetCommand>(command)) {
-    if (auto st = Build(); !st) return st;
+    // the scene again, with the gains set since: a copy, since the old simulation owns it
+    if (auto st = Build(sim_->spec()); !st) return st;
     events_.push_back({"reset", 0.0, "", "world rebuilt from the scene"});
     return {};
   }
   return {};  // pause and step belong to the loop
 }
 
-void LiveWorld::Throw(int c, int b, const Vec3& from, double speed, int object) {
-  // from beside the body in the character's frame, ballistic, leading the body's motion
-  const physics::CharacterState s = world_->GetCharacterState(c);
-  const anim::BodyModel& body = spec_.characters[c].body;
-  const auto at = [&](anim::Segment seg) {
-    return s.bodies.bodies_w[body.segment_to_body[static_cast<int>(seg)]].translation;
-  };
-  Vec3 left = at(anim::Segment::kThighLeft) - at(anim::Segment::kThighRight);
-  left.z() = 0;
-  left = left.norm() > 1e-6 ? Vec3(left.normalized()) : Vec3::UnitY();
-  const Vec3 forward = left.cross(Vec3::UnitZ());
-  const Vec3 aim = s.com_positions_w[b];
-  const Vec3 start = aim + from.x() * forward + from.y() * left + from.z() * Vec3::UnitZ();
-  double flight = std::max((start - aim).norm(), 0.05) / speed;
-  Vec3 velocity = Vec3::Zero();
-  for (int k = 0; k < 8; ++k) {
-    const Vec3 hit = aim + s.bodies.linear_velocities_w[b] * flight;
-    velocity = (hit - start) / flight - 0.5 * spec_.gravity * flight;
-    flight *= velocity.norm() / speed;
-  }
-  world_->LaunchObject(object, start, velocity);
-}
-
 void LiveWorld::Step() {
-  // the scene's aimed launches, when due
-  for (std::size_t i = 0; i < spec_.aimed_launches.size(); ++i) {
-    const control::AimedLaunch& a = spec_.aimed_launches[i];
-    if (aimed_done_[i] || a.time > time() + 0.5 * spec_.timestep) continue;
-    aimed_done_[i] = true;
-    const int b = spec_.characters[a.character].body.segment_to_body[static_cast<int>(a.segment)];
-    if (b >= 0) Throw(a.character, b, a.from, a.speed, a.object);
-  }
-  const std::span<const physics::Contact> contacts = world_->Contacts();  // valid until Step
-  for (int c = 0; c < num_characters(); ++c) {
-    if (live_[c].frames.num_frames == 0) UpdateTarget(c);
-    world_->SetKinematicTarget(c, targets_[c]);
-    if (controllers_[c] && !world_->kinematic(c)) {
-      controllers_[c]->Apply(*world_, c, targets_[c], contacts);
-    }
-  }
-  // pushes in progress
+  // pushes in progress: loads before the controllers' own, all summed by the world
   std::erase_if(pushes_, [&](const Push& p) { return p.until <= time(); });
-  for (const Push& p : pushes_) world_->ApplyBodyForce(p.character, p.body, p.force);
-  world_->Step();
-  for (const physics::WorldEvent& e : world_->TakeEvents()) {
-    const bool launch = e.kind == physics::WorldEvent::Kind::kLaunch;
-    events_.push_back({launch ? "launch" : "divergence", e.time,
-                       launch ? spec_.objects[e.index].name : spec_.characters[e.index].name,
-                       e.detail});
+  for (const Push& p : pushes_) sim_->world().ApplyBodyForce(p.character, p.body, p.force);
+  sim_->Step();
+  for (control::SimulationEvent& e : sim_->TakeEvents()) {
+    events_.push_back({std::move(e.kind), e.time, std::move(e.character), std::move(e.detail)});
   }
   if (events_.size() > kMaxEvents) {
     events_.erase(events_.begin(), events_.end() - static_cast<std::ptrdiff_t>(kMaxEvents));
   }
 }
 
-std::string LiveWorld::SceneJson() const { return server::SceneJson(spec_); }
+std::string LiveWorld::SceneJson() const { return server::SceneJson(spec()); }
 
 std::string LiveWorld::StateJson(double realtime_factor, bool paused, std::uint64_t publish_seq) {
-  std::vector<physics::CharacterState> states;
   std::vector<CharacterFrame> frames;
-  states.reserve(num_characters());
+  frames.reserve(num_characters());
   for (int c = 0; c < num_characters(); ++c) {
-    const control::CharacterSetup& setup = spec_.characters[c];
-    states.push_back(world_->GetCharacterState(c));
-    errors_[c] = MeanTrackingError(setup.body, states[c].com_positions_w, targets_[c].bodies_w);
-    CharacterFrame f{
-        .name = setup.name,
-        .body = &setup.body,
-        .bodies_w = states[c].bodies.bodies_w,
-        .target_w = targets_[c].bodies_w,
-        .default_y = setup.controller == control::ControllerKind::kKinematic ? 1.0 : 0.0,
-        .error = errors_[c],
-        .live = live_[c].active,
-        .performer_seq = live_[c].seq};
-    if (controllers_[c]) f.y = controllers_[c]->y();
-    frames.push_back(f);
+    const control::CharacterSetup& setup = spec().characters[c];
+    const control::CharacterMetrics& m = sim_->metrics(c);
+    frames.push_back(CharacterFrame{.name = setup.name,
+                                    .body = &setup.body,
+                                    .bodies_w = sim_->state(c).bodies.bodies_w,
+                                    .target_w = sim_->target(c).bodies_w,
+                                    .y = m.y,
+                                    .error = m.tracking_error_mean,
+                                    .live = live_[c].active,
+                                    .performer_seq = live_[c].seq});
   }
   std::vector<Transform> objects;
-  for (std::size_t o = 0; o < spec_.objects.size(); ++o) {
-    objects.push_back(world_->ObjectPose(static_cast<int>(o)));
+  for (std::size_t o = 0; o < spec().objects.size(); ++o) {
+    objects.push_back(sim_->world().ObjectPose(static_cast<int>(o)));
   }
   std::string out =
       server::StateJson(time(), realtime_factor, paused, publish_seq, frames, objects, events_);

@@ -144,12 +144,4 @@ std::string StateJson(double time, double realtime_factor, bool paused, std::uin
   return out;
 }
 
-double MeanTrackingError(const anim::BodyModel& body, std::span<const Vec3> com_w,
-                         std::span<const Transform> target_w) {
-  const int n = body.num_bodies();
-  double sum = 0;
-  for (int b = 0; b < n; ++b) sum += (com_w[b] - target_w[b].Apply(body.bodies[b].com)).norm();
-  return n ? sum / n : 0.0;
-}
-
 }  // namespace tandem::server

@@ -224,6 +224,56 @@ TEST_F(ServerTest, PerformerDrivesItsCharacterDropoutHoldsReconnectResumes) {
   EXPECT_TRUE(again.ReadUntil("\"seq\":11")) << Log();
 }
 
+// Issue 4's acceptance: two performers drive two characters in one world and the characters
+// collide. The scene puts the second character 1 m beside the first; both performers stream the
+// same walking frame, the second's root 0.3 m beside the first's, so the second character is
+// pulled into the first and the two must push each other: the viewers are told of a contact
+// between the characters, and the two end up further apart than their targets.
+TEST_F(ServerTest, TwoPerformersDriveTwoCharactersThatCollide) {
+  StartServer(2, [](ServerSpec& spec) {
+    auto other = control::PrepareCharacter("other", testing::WalkClip(), {}, 0, Vec3(1.0, 0, 0));
+    ASSERT_TRUE(other);
+    spec.simulation.characters[1] = std::move(*other);
+    spec.idle_timeout = 10;  // the viewer only listens for longer than the usual 1 s
+  });
+  WsClient viewer;
+  JoinViewer(viewer);
+  WsClient a, b;
+  JoinPerformer(a, "actor");
+  JoinPerformer(b, "other");
+  const Vec3 beside(0.3, 0, 0);
+  bool contact = false;
+  json last;
+  // frames at about 60 Hz for 1.5 s of simulated time (the server publishes as frames come in)
+  for (std::uint32_t s = 1; s <= 400 && (last.is_null() || last["time"] < 1.5); ++s) {
+    PoseFrame fa = ClipFrame(20, s), fb = ClipFrame(20, s);
+    fb.root += beside;
+    ASSERT_TRUE(a.SendBinary(EncodePoseFrame(fa)));
+    ASSERT_TRUE(b.SendBinary(EncodePoseFrame(fb)));
+    std::this_thread::sleep_for(15ms);
+    last = NextState(viewer);  // no timed-out reads: they would close the viewer
+    ASSERT_TRUE(last.is_object()) << Log();
+    for (const json& e : last["events"]) {
+      const std::string detail = e["detail"];
+      if (e["kind"] == "contact_begin" && (detail.find("touches actor:") != std::string::npos ||
+                                           detail.find("touches other:") != std::string::npos)) {
+        contact = true;
+      }
+    }
+  }
+  EXPECT_TRUE(contact) << Log();
+  ASSERT_TRUE(last.is_object());
+  ASSERT_TRUE(last["characters"][0]["live"].get<bool>() && last["characters"][1]["live"]);
+  // the pelvis bodies: pushed apart beyond the 0.3 m their targets keep
+  const auto x = [&](int c, const char* key) {
+    return last["characters"][c][key][0].get<double>();
+  };
+  const double simulated = std::abs(x(1, "bodies") - x(0, "bodies"));
+  const double targets = std::abs(x(1, "target") - x(0, "target"));
+  EXPECT_NEAR(targets, 0.3, 0.01);
+  EXPECT_GT(simulated, targets + 0.01) << last.dump().substr(0, 2000);
+}
+
 TEST_F(ServerTest, EachFaultClosesOnlyItsConnection) {
   StartServer();
   WsClient viewer;

@@ -89,7 +89,27 @@ class Simulation {
 
   void Step();
 
+  // A target from outside the scene (a live performer's pose stream): from the next step on,
+  // character c follows `target` (placed in the world, with velocities) instead of its motion,
+  // until ClearExternalTarget. Its size must match the character's bodies.
+  void SetExternalTarget(int character, const physics::KinematicState& target);
+  void ClearExternalTarget(int character);
+  bool has_external_target(int character) const { return external_[character].has_value(); }
+
+  // New KD parameters for a character under the KD controller (its weights start over from the
+  // rule); kinematic and ragdoll characters ignore them. The timestep is the simulation's.
+  void SetKdParams(int character, KdParams params);
+  const KdParams* kd_params(int character) const;
+
+  // Launches dynamic object `object` now at body `body` of `character`, from `from` [m] in the
+  // character's frame (x forward, y left, z up; see AimedLaunch) at `speed` [m/s] (> 0): a
+  // ballistic throw that leads the body's current motion.
+  void Throw(int object, int character, int body, const Vec3& from, double speed);
+
   const CharacterMetrics& metrics(int character) const { return metrics_[character]; }
+  // The state read after the last step and the target it was driven toward.
+  const physics::CharacterState& state(int character) const { return states_[character]; }
+  const physics::KinematicState& target(int character) const { return targets_[character]; }
   // The simulated pose on the character's original skeleton (merged joints from the target).
   anim::Pose SimulatedPose(int character) const;
   anim::Pose TargetPose(int character) const;
@@ -105,8 +125,9 @@ class Simulation {
   std::vector<std::optional<KdController>> controllers_;
   std::vector<physics::KinematicTrack> tracks_;
   std::vector<physics::KinematicState> targets_;
-  std::vector<physics::CharacterState> states_;  // read once after each step
-  std::vector<std::vector<bool>> touching_;      // per-step buffers of Measure
+  std::vector<std::optional<physics::KinematicState>> external_;  // live targets, per character
+  std::vector<physics::CharacterState> states_;                   // read once after each step
+  std::vector<std::vector<bool>> touching_;                       // per-step buffers of Measure
   std::vector<std::vector<physics::ContactSide>> touched_;
   std::vector<CharacterMetrics> metrics_;
   std::vector<std::vector<bool>> was_in_contact_;

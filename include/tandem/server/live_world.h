@@ -1,6 +1,7 @@
-// The world the live server simulates: control::Simulation's characters and objects, with each
-// character's target coming either from its scene motion or from a performer's live pose stream,
-// and with the controller's parameters changeable while it runs (the /control commands).
+// The world the live server simulates: a control::Simulation (so the same targets, control,
+// measurements and events as `tandem run`), with each character's target coming either from its
+// scene motion or from a performer's live pose stream (Simulation::SetExternalTarget), and with
+// the controller's parameters changeable while it runs (the /control commands).
 // Single-threaded: the server's simulation thread owns it.
 //
 // Usage:
@@ -16,7 +17,6 @@
 #include <string>
 #include <vector>
 
-#include "tandem/control/kd_controller.h"
 #include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
 #include "tandem/physics/world.h"
@@ -36,10 +36,12 @@ class LiveWorld {
   static Result<LiveWorld> Create(control::SimulationSpec spec,
                                   std::vector<Transform> placements = {});
 
-  int num_characters() const { return static_cast<int>(spec_.characters.size()); }
-  const control::SimulationSpec& spec() const { return spec_; }
-  const physics::World& world() const { return *world_; }
-  double time() const { return world_->time(); }
+  int num_characters() const { return sim_->num_characters(); }
+  // The scene with the server's projectiles added to its objects.
+  const control::SimulationSpec& spec() const { return sim_->spec(); }
+  const physics::World& world() const { return sim_->world(); }
+  const control::Simulation& simulation() const { return *sim_; }
+  double time() const { return sim_->time(); }
   // Index of the named character, or -1.
   int FindCharacter(const std::string& name) const;
   int num_joints(int character) const;
@@ -57,10 +59,12 @@ class LiveWorld {
   // Pause, step and reset are the caller's loop's business except that reset rebuilds the world.
   Status Apply(const Command& command);
 
-  // One physics step: targets, pushes, KD control, step, measurements.
+  // One physics step: pushes, then Simulation::Step (targets, KD control, step, measurements).
   void Step();
 
-  double tracking_error(int character) const { return errors_[character]; }
+  double tracking_error(int character) const {
+    return sim_->metrics(character).tracking_error_mean;
+  }
   // The static description viewers need once: bodies' shapes, objects.
   std::string SceneJson() const;
   // The state of this instant as one /view message; takes the events since the last call.
@@ -68,10 +72,9 @@ class LiveWorld {
 
  private:
   LiveWorld() = default;
-  Status Build();
+  Status Build(control::SimulationSpec spec);
   void UpdateTarget(int character);
   int FindBody(int character, const std::string& name, Error& error) const;
-  void Throw(int character, int body, const Vec3& from, double speed, int object);
 
   struct Live {
     bool active = false;
@@ -84,17 +87,12 @@ class LiveWorld {
     double until = 0;  // [s]
   };
 
-  control::SimulationSpec spec_;
+  std::optional<control::Simulation> sim_;
   std::vector<Transform> placements_;
-  std::optional<physics::World> world_;
-  std::vector<control::KdParams> kd_;
-  std::vector<std::optional<control::KdController>> controllers_;
-  std::vector<physics::KinematicState> targets_;
   std::vector<Live> live_;
-  std::vector<double> errors_;
+  std::optional<physics::KinematicState> live_target_;  // scratch for UpdateTarget
   std::vector<Push> pushes_;
   std::vector<LiveEvent> events_;
-  std::vector<bool> aimed_done_;  // (naimed_launches)
   int first_projectile_ = 0;
   int next_projectile_ = 0;
 };

@@ -42,8 +42,4 @@ std::string StateJson(double time, double realtime_factor, bool paused, std::uin
                       std::span<const CharacterFrame> characters,
                       std::span<const Transform> objects_w, std::span<const LiveEvent> events);
 
-// [m] mean over bodies of |simulated com - target com|.
-double MeanTrackingError(const anim::BodyModel& body, std::span<const Vec3> com_w,
-                         std::span<const Transform> target_w);
-
 }  // namespace tandem::server
