@@ -144,11 +144,11 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
     const Transform& t_w = target.bodies_w[b];
     const Vec3 t_com_offset = t_w.rotation * body.com;
     BodyState wanted{
-        t_w.Apply(body.com), t_w.rotation,
+        t_w.translation + t_com_offset, t_w.rotation,
         target.linear_velocities_w[b] + target.angular_velocities_w[b].cross(t_com_offset),
         target.angular_velocities_w[b]};
     const Transform& s_w = state.bodies.bodies_w[b];
-    const Vec3 s_com_offset = s_w.rotation * body.com;
+    const Vec3 s_com_offset = state.com_positions_w[b] - s_w.translation;
     BodyState current{state.com_positions_w[b], s_w.rotation,
                       state.bodies.linear_velocities_w[b] +
                           state.bodies.angular_velocities_w[b].cross(s_com_offset),
