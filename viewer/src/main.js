@@ -160,6 +160,31 @@ function drawPlot() {
   });
 }
 
+// the event log: the last few events (launches, throws, pushes, falls, contacts between bodies
+// and objects; the feet's every touch of the ground would drown the rest)
+const eventLog = [];
+function noteEvents(events) {
+  for (const e of events ?? []) {
+    if (e.kind === 'contact_begin' && e.detail.endsWith('touches ground')) continue;
+    eventLog.push(`${e.time.toFixed(2)} s  ${e.kind}  ${e.who ? e.who + ': ' : ''}${e.detail}`);
+  }
+  if (!events?.length) return;
+  while (eventLog.length > 8) eventLog.shift();
+  $('events').textContent = eventLog.join('\n');
+  dirty = true;
+}
+// The events of a state message without parsing the whole message: they are its last field, and
+// every state's events count even when the page skips the state itself.
+function noteEventsOf(data) {
+  const at = data.lastIndexOf('"events":[');
+  if (at < 0 || data.startsWith('"events":[]', at)) return;
+  try {
+    noteEvents(JSON.parse('{' + data.slice(at)).events);
+  } catch (e) {
+    // a state we cannot read is the server's bug; the next state replaces it
+  }
+}
+
 // HUD
 const hud = { time: 0, rtf: 0, latency: null, states: 0, paused: false };
 function drawHud() {
@@ -186,6 +211,7 @@ function connect() {
     // state rate skips states instead of queueing them (and falling ever further behind)
     if (ev.data.startsWith('{"type":"state"')) {
       latestState = ev.data;
+      noteEventsOf(ev.data);
       hud.states++;
       return;
     }
@@ -238,6 +264,7 @@ function startReplay() {
     const s = replay.frames[f];
     hud.time = s.time; hud.rtf = 1; hud.states = f + 1; hud.paused = !playing;
     applyState(s);
+    if (playing) noteEvents(s.events);
     window.tandemState = s;
   };
   scrub.oninput = () => { playing = false; show(Number(scrub.value)); };

@@ -72,6 +72,9 @@ try {
   await page.waitForFunction(([b, x0]) => Math.abs(window.tandemState.objects[7 * b] - x0) > 10,
                              [ball, parked], { timeout: 30000 });
   console.log('viewer: the throw button launched a ball');
+  await page.waitForFunction(() => document.getElementById('events').textContent.includes('throw'),
+                             null, { timeout: 10000 });
+  console.log('viewer: the event log shows the throw');
   await page.screenshot({ path: join(artifacts, 'viewer_throw.png') });
   check(errors.length === 0, `page errors: ${errors.join('; ')}`);
 
