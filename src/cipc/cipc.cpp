@@ -8,6 +8,7 @@ Result<CipcModel> MakeCipcModel(const CipcSpec& spec) {
   CipcModel model;
   model.pendulums = spec.pendulums;
   model.gains = spec.gains;
+  model.dynamics = spec.dynamics;
   for (const auto& [name, value] : {std::pair{"gains.distance", spec.gains.distance},
                                     {"gains.angular", spec.gains.angular},
                                     {"gains.min_radius", spec.gains.min_radius},
@@ -66,7 +67,11 @@ CipcStepInfo StepCipc(const CipcModel& model, const std::array<InteractionParams
     for (int a = 0; a < 2; ++a) {
       models::CartPendulumState& s = state.pendulums[c].axes[a];
       const double force = models::BalanceForce(model.balance[c], s, info.desired[c].velocity[a]);
-      models::StepCartPendulum(model.pendulums[c], force, dt, s);
+      if (model.dynamics == PendulumDynamics::kLinear) {
+        models::StepLinearCartPendulum(model.pendulums[c], force, dt, s);
+      } else {
+        models::StepCartPendulum(model.pendulums[c], force, dt, s);
+      }
     }
   }
   return info;

@@ -32,21 +32,48 @@ CartPendulumState CartPendulumDerivative(const CartPendulumParams& p, const Cart
           .angular_velocity = phi_acc};
 }
 
-void StepCartPendulum(const CartPendulumParams& p, double force, double dt, CartPendulumState& s) {
+namespace {
+
+// One classical Runge-Kutta step of ṡ = derivative(s) with u held constant.
+template <typename Derivative>
+void StepRk4(const CartPendulumParams& p, double force, double dt, CartPendulumState& s,
+             Derivative&& derivative) {
   const auto add = [](const CartPendulumState& a, const CartPendulumState& d, double h) {
     return CartPendulumState{a.position + h * d.position, a.velocity + h * d.velocity,
                              a.angle + h * d.angle, a.angular_velocity + h * d.angular_velocity};
   };
-  const CartPendulumState k1 = CartPendulumDerivative(p, s, force);
-  const CartPendulumState k2 = CartPendulumDerivative(p, add(s, k1, 0.5 * dt), force);
-  const CartPendulumState k3 = CartPendulumDerivative(p, add(s, k2, 0.5 * dt), force);
-  const CartPendulumState k4 = CartPendulumDerivative(p, add(s, k3, dt), force);
+  const CartPendulumState k1 = derivative(p, s, force);
+  const CartPendulumState k2 = derivative(p, add(s, k1, 0.5 * dt), force);
+  const CartPendulumState k3 = derivative(p, add(s, k2, 0.5 * dt), force);
+  const CartPendulumState k4 = derivative(p, add(s, k3, dt), force);
   const double h = dt / 6.0;
   s.position += h * (k1.position + 2 * k2.position + 2 * k3.position + k4.position);
   s.velocity += h * (k1.velocity + 2 * k2.velocity + 2 * k3.velocity + k4.velocity);
   s.angle += h * (k1.angle + 2 * k2.angle + 2 * k3.angle + k4.angle);
   s.angular_velocity += h * (k1.angular_velocity + 2 * k2.angular_velocity +
                              2 * k3.angular_velocity + k4.angular_velocity);
+}
+
+}  // namespace
+
+void StepCartPendulum(const CartPendulumParams& p, double force, double dt, CartPendulumState& s) {
+  StepRk4(p, force, dt, s, CartPendulumDerivative);
+}
+
+CartPendulumState LinearCartPendulumDerivative(const CartPendulumParams& p,
+                                               const CartPendulumState& s, double force) {
+  // rows 2 and 4 of A s + B u (cart_pendulum.h)
+  const double big_m = p.cart_mass;
+  const double m = p.pendulum_mass;
+  return {.position = s.velocity,
+          .velocity = (force - m * p.gravity * s.angle) / big_m,
+          .angle = s.angular_velocity,
+          .angular_velocity = ((big_m + m) * p.gravity * s.angle - force) / (big_m * p.length)};
+}
+
+void StepLinearCartPendulum(const CartPendulumParams& p, double force, double dt,
+                            CartPendulumState& s) {
+  StepRk4(p, force, dt, s, LinearCartPendulumDerivative);
 }
 
 LinearCartPendulum LinearizeCartPendulum(const CartPendulumParams& p) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include "tandem/cipc/interaction.h"
 #include "tandem/core/error.h"
@@ -16,16 +17,27 @@
 
 namespace tandem::cipc {
 
+// Which pendulum dynamics the CIPC simulates.
+//   kLinear: the paper's state-space model ṡ = A s + B u (Section 4.2), the one the LQR is designed
+//     on, so the balance loop is exactly the stable closed loop the Riccati solve promises for any
+//     lean. The default: the fitted reference trajectories lean up to 0.5 rad, where the exact
+//     pendulum is far enough from its linearization that a 5 cm edit of d̂ made it fall
+//     (docs/cipc.md, "Synthesis").
+//   kExact: the Lagrange equations of cart_pendulum.h (kept for comparison and tests).
+enum class PendulumDynamics : std::uint8_t { kLinear, kExact };
+
 struct CipcSpec {
   std::array<models::CartPendulumParams, 2> pendulums;  // per character (length = COM height)
   models::BalanceWeights weights;                       // LQR weights, both characters
   InteractionGains gains;
+  PendulumDynamics dynamics = PendulumDynamics::kLinear;
 };
 
 struct CipcModel {
   std::array<models::CartPendulumParams, 2> pendulums;
   std::array<models::BalanceController, 2> balance;  // K per character (both axes)
   InteractionGains gains;
+  PendulumDynamics dynamics = PendulumDynamics::kLinear;
 };
 
 // Designs both balance controllers. Fails if a pendulum's parameters or the weights are invalid
@@ -55,7 +67,7 @@ struct CipcStepInfo {
 };
 
 // Advances both pendulums by dt [s]: local frames from the current COMs (Eq. 1), desired
-// velocities (Eqs. 2, 4, 5), cart forces (Eq. 3, held over the step), RK4 on the exact dynamics.
+// velocities (Eqs. 2, 4, 5), cart forces (Eq. 3, held over the step), RK4 on the model's dynamics.
 CipcStepInfo StepCipc(const CipcModel& model, const std::array<InteractionParams, 2>& params,
                       double dt, CipcState& state);
 

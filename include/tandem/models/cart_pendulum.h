@@ -39,6 +39,15 @@ CartPendulumState CartPendulumDerivative(const CartPendulumParams& p, const Cart
 // Advances the state by dt [s] with u held constant (classical fourth-order Runge-Kutta).
 void StepCartPendulum(const CartPendulumParams& p, double force, double dt, CartPendulumState& s);
 
+// Time derivative under the linearization below (ṡ = A s + B u): the state-space model the paper
+// simulates (Section 4.2) and the LQR is designed on.
+CartPendulumState LinearCartPendulumDerivative(const CartPendulumParams& p,
+                                               const CartPendulumState& s, double force);
+
+// Advances the linearized model by dt [s] with u held constant (fourth-order Runge-Kutta).
+void StepLinearCartPendulum(const CartPendulumParams& p, double force, double dt,
+                            CartPendulumState& s);
+
 // The linearization about the upright equilibrium (φ = 0, any x, ẋ): ṡ = A s + B u with
 //   A = [0 1 0 0; 0 0 −mg/M 0; 0 0 0 1; 0 0 (M+m)g/(Ml) 0],  B = [0; 1/M; 0; −1/(Ml)].
 struct LinearCartPendulum {
