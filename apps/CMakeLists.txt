@@ -4,7 +4,7 @@ target_link_libraries(tandem PRIVATE tandem::recognition tandem::control tandem:
                       nlohmann_json::nlohmann_json fmt::fmt tandem_build_flags)
 target_include_directories(tandem PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # tandem cipc (issue 6)
-target_sources(tandem PRIVATE cmd_cipc.cpp)
+target_sources(tandem PRIVATE cmd_cipc.cpp cmd_cipc_synth.cpp)
 target_link_libraries(tandem PRIVATE tandem::cipc)
 
 # tandem serve / perform: the live server and a streaming performer (Beast in cmd_perform only)

@@ -1,12 +1,15 @@
 // tandem cipc analyze A.bvh B.bvh -o model.json [--mass KG] [--json] [--quiet]
+// (tandem cipc synth: cmd_cipc_synth.cpp)
 #include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "cipc_model_file.h"
 #include "commands.h"
 #include "tandem/cipc/fit.h"
 #include "tandem/io/bvh.h"
@@ -30,10 +33,11 @@ nlohmann::json Points(const std::vector<cipc::Vec2>& points) {
   return out;
 }
 
-// The analysis result for synthesis (`tandem cipc synth`, not written yet): the CIPC, its
-// keyframes, the reference coupled pendulum trajectory and the fit figures (docs/cipc.md).
+// The analysis result for synthesis (`tandem cipc synth`): the CIPC, its keyframes, the
+// reference coupled pendulum trajectory and the fit figures (docs/cipc.md, "model.json").
 nlohmann::json ModelJson(const cipc::PairCapture& capture, const cipc::CipcFit& fit,
-                         const cipc::FitOptions& options, double mass) {
+                         const cipc::FitOptions& options, const models::BalanceWeights& weights,
+                         double mass, const std::array<std::string, 2>& take_paths) {
   nlohmann::json pendulums = nlohmann::json::array();
   for (int c = 0; c < 2; ++c) {
     const models::CartPendulumParams& p = fit.model.pendulums[c];
@@ -73,9 +77,26 @@ nlohmann::json ModelJson(const cipc::PairCapture& capture, const cipc::CipcFit& 
                          {"captured_com_m", Points(capture.com[c])},
                          {"captured_com_height_m", capture.com_height[c]}});
   }
+  nlohmann::json start = nlohmann::json::array();
+  for (const cipc::PlanarPendulum& p : fit.states.front().pendulums) {
+    nlohmann::json axes = nlohmann::json::array();
+    for (const models::CartPendulumState& a : p.axes) {
+      axes.push_back({a.position, a.velocity, a.angle, a.angular_velocity});
+    }
+    start.push_back(axes);
+  }
   return {{"format", "tandem-cipc-model"},
-          {"version", 1},
+          {"version", kCipcModelVersion},
           {"takes", capture.names},
+          {"take_paths", take_paths},
+          {"dynamics", fit.model.dynamics == cipc::PendulumDynamics::kLinear ? "linear" : "exact"},
+          {"lqr_weights",
+           {{"velocity", weights.velocity},
+            {"mass_velocity", weights.mass_velocity},
+            {"angle", weights.angle},
+            {"angular_velocity", weights.angular_velocity},
+            {"force", weights.force}}},
+          {"start_state", start},
           {"frame_rate_hz", capture.frame_rate},
           {"num_frames", capture.num_frames},
           {"duration_s", capture.duration()},
@@ -115,7 +136,8 @@ int RunAnalyze(const AnalyzeArgs& args) {
   auto capture = cipc::ExtractPairCapture(takes[0], args.take_a, takes[1], args.take_b,
                                           {.total_mass = args.mass});
   if (!capture) return Fail(capture.error().message());
-  auto model = cipc::MakeCipcModel(cipc::DefaultCipcSpec(*capture, args.mass));
+  const cipc::CipcSpec spec = cipc::DefaultCipcSpec(*capture, args.mass);
+  auto model = cipc::MakeCipcModel(spec);
   if (!model) return Fail(model.error().message());
 
   const bool progress = !args.quiet && !args.json && ::isatty(STDERR_FILENO);
@@ -130,7 +152,14 @@ int RunAnalyze(const AnalyzeArgs& args) {
   if (progress) std::fprintf(stderr, "\n");
   if (!fit) return Fail(fit.error().message());
 
-  const nlohmann::json model_json = ModelJson(*capture, *fit, options, args.mass);
+  std::array<std::string, 2> take_paths;
+  for (int c = 0; c < 2; ++c) {
+    std::error_code ec;
+    const std::filesystem::path abs = std::filesystem::absolute(*paths[c], ec);
+    take_paths[c] = ec ? *paths[c] : abs.lexically_normal().string();
+  }
+  const nlohmann::json model_json =
+      ModelJson(*capture, *fit, options, spec.weights, args.mass, take_paths);
   if (auto st = io::WriteFileAtomic(args.output, model_json.dump() + "\n"); !st) {
     return Fail(st.error().message());
   }
@@ -174,7 +203,8 @@ CommandRunner AddCipcCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   analyze->add_flag("--json", args->json, "Print the figures as JSON (keys in docs/cli.md)");
   analyze->add_flag("--quiet", args->quiet, "No progress line");
-  return [args] { return RunAnalyze(*args); };
+  CommandRunner synth = AddCipcSynthSubcommand(*cmd);
+  return [args, analyze, synth] { return analyze->parsed() ? RunAnalyze(*args) : synth(); };
 }
 
 }  // namespace tandem::apps
