@@ -333,7 +333,10 @@ int RunSynth(const SynthArgs& args) {
   double lowest = 1e9;
   double max_ik_error = 0;
   double busy_seconds = 0;
-  std::array<std::array<Vec3, 2>, 2> last_foot{}, last_stitch_foot{};
+  std::array<std::array<Vec3, 2>, 2> last_foot, last_stitch_foot;
+  for (auto* feet : {&last_foot, &last_stitch_foot}) {
+    for (auto& c : *feet) c.fill(Vec3::Zero());
+  }
   int last_percent = -1;
   for (int f = 0; f < n; ++f) {
     const auto tick = std::chrono::steady_clock::now();

@@ -39,3 +39,10 @@ if(TANDEM_BUILD_SERVER)
   target_link_libraries(server_bench PRIVATE tandem::server tandem::io
                         Boost::headers Threads::Threads fmt::fmt GTest::gtest tandem_build_flags)
 endif()
+
+# cipc_bench: CIPC synthesis per frame for both characters (issue 6 budget: <= 1 ms).
+add_executable(cipc_bench cipc_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
+target_include_directories(cipc_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(cipc_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_link_libraries(cipc_bench PRIVATE tandem::cipc tandem::io benchmark::benchmark
+                      tandem_build_flags)

@@ -50,6 +50,7 @@ tandem_add_test(models_test SOURCES models/cart_pendulum_test.cpp models/lqr_tes
   LIBS tandem::models)
 
 tandem_add_test(cipc_test SOURCES cipc/cipc_test.cpp cipc/capture_test.cpp cipc/fit_test.cpp
+          cipc/synth_test.cpp cipc/motion_map_test.cpp
   LIBS tandem::cipc tandem::io)
 
 tandem_add_test(cipc_cli_test SOURCES apps/cipc_cli_test.cpp LIBS nlohmann_json::nlohmann_json)

@@ -173,9 +173,10 @@ Result<PlanResult> PlanInteraction(const CipcReference& reference, const Planner
         out.max_lean_rad = std::max(out.max_lean_rad, std::abs(a.angle));
       }
     }
-    if (!std::isfinite(e)) {
+    if (!std::isfinite(e) || !(out.max_lean_rad < 0.5 * kPi)) {
       return PlanError(fmt::format("frame {} ({:.2f} s)", i, i / reference.frame_rate),
-                       "the coupled pendulums diverged");
+                       "a pendulum fell over (lean beyond 90 degrees); the edits ask for more "
+                       "than the coupled pendulums can do");
     }
   }
   out.distance_rms_m = std::sqrt(sum / n);

@@ -118,7 +118,8 @@ struct PlanResult {
   double max_lean_rad = 0;           // largest |φ| of any pendulum
 };
 
-// Plans the whole capture length with an InteractionPlanner.
+// Plans the whole capture length with an InteractionPlanner. Fails, naming the frame, if a
+// pendulum falls (lean beyond 90 degrees; only the exact dynamics can get there) or diverges.
 Result<PlanResult> PlanInteraction(const CipcReference& reference, const PlannerOptions& options);
 
 }  // namespace tandem::cipc
