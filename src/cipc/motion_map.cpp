@@ -157,7 +157,10 @@ MappedFrame MotionMapper::Map(int frame, const PendulumFrames& reference,
   out.pose.rotations[0] = (Yaw(root_map.angle) * out.pose.rotations[0]).normalized();
 
   if (mode_ == MappingMode::kFootsteps) {
-    const GroundMap cart_map = GroundMap::Between(reference.cart, planned.cart);
+    // the local foot coordinates (Fig. 5): sampled from the COM frame by default, see FootFrame
+    const GroundMap foot_map = options_.foot_frame == FootFrame::kCart
+                                   ? GroundMap::Between(reference.cart, planned.cart)
+                                   : GroundMap::Between(reference.com, planned.com);
     std::array<anim::IkTarget, 2> targets;
     std::array<Quat, 2> foot_rotation_w;
     for (int k = 0; k < 2; ++k) {
@@ -170,19 +173,19 @@ MappedFrame MotionMapper::Map(int frame, const PendulumFrames& reference,
         const int start = c.touch_down[k][f];
         if (support_start_[k] != start) {
           support_start_[k] = start;
-          support_map_[k] = cart_map;  // f == start when frames come in order
-          pinned_[k] = cart_map.Apply(c.joint_w(start, c.foot_joint[k]).translation.head<2>());
+          support_map_[k] = foot_map;  // f == start when frames come in order
+          pinned_[k] = foot_map.Apply(c.joint_w(start, c.foot_joint[k]).translation.head<2>());
         }
         target_xy = pinned_[k];
         angle = support_map_[k].angle;
       } else {
-        // swing: from the last support's map (and its pinned point) to the cart map now, which
+        // swing: from the last support's map (and its pinned point) to the foot map now, which
         // is the next support's map when the foot lands
         const int from = c.lift_off[k][f];
         const int to = c.touch_down[k][f];
         if (from < 0 || support_start_[k] < 0) {
-          target_xy = cart_map.Apply(captured_xy);
-          angle = cart_map.angle;
+          target_xy = foot_map.Apply(captured_xy);
+          angle = foot_map.angle;
         } else {
           const int end =
               to >= 0 ? to : from + static_cast<int>(std::lround(0.5 * c.motion.frame_rate));
@@ -191,10 +194,10 @@ MappedFrame MotionMapper::Map(int frame, const PendulumFrames& reference,
               pinned_[k] -
               support_map_[k].Apply(c.joint_w(from, c.foot_joint[k]).translation.head<2>());
           const Vec2 a = support_map_[k].Apply(captured_xy) + pin_offset;
-          const Vec2 b = cart_map.Apply(captured_xy);
+          const Vec2 b = foot_map.Apply(captured_xy);
           target_xy = (1 - w) * a + w * b;
           angle = support_map_[k].angle +
-                  w * std::remainder(cart_map.angle - support_map_[k].angle, 2 * kPi);
+                  w * std::remainder(foot_map.angle - support_map_[k].angle, 2 * kPi);
         }
       }
       targets[k] = {.joint = c.foot_joint[k],

@@ -8,8 +8,9 @@
 //
 // Feet: the footstep pattern generator. The support and swing phases of each foot come from the
 // capture (anim/contacts.h on the captured foot heights and speeds). The local foot coordinates
-// are sampled from the cart trajectory: at a touch-down the foot's map is the planned cart frame
-// composed with the inverse of the reference cart frame at that time, and the foot stays where
+// are sampled from the planned trajectory (the COM frame by default, the paper's cart frame as
+// an option: FootFrame): at a touch-down the foot's map is the planned frame composed with the
+// inverse of the reference frame at that time, and the foot stays where
 // that map puts its captured touch-down position for the whole support phase (the paper: "the
 // end-effector stays at its desired position during each support phase"). In a swing phase the
 // foot follows its captured path, carried from the previous support's map to the current cart
@@ -61,8 +62,17 @@ struct PendulumFrames {
 // Both characters' frames from a CIPC state: origins at the COM and the cart, heading along v_f.
 std::array<PendulumFrames, 2> MakePendulumFrames(const CipcModel& model, const CipcState& state);
 
+// Which pendulum frame the footstep pattern samples for the local foot coordinates.
+//   kCom: the COM frame, as the root (the default). Our departure from the paper: the edited
+//     linear pendulums lean up to 0.3 rad more than the reference, which moves their carts
+//     10-25 cm away from where the body (riding on the COM) can reach; take 10 with D = 0.2 m,
+//     W = 0.3 rad/s left feet up to 27 cm from their targets (4 cm with kCom).
+//   kCart: the cart frame (the paper's Fig. 5).
+enum class FootFrame : std::uint8_t { kCom, kCart };
+
 struct MappingOptions {
-  double total_mass = 70.0;          // [kg] > 0, for the body model (feet, floor)
+  double total_mass = 70.0;  // [kg] > 0, for the body model (feet, floor)
+  FootFrame foot_frame = FootFrame::kCom;
   anim::ContactThresholds contacts;  // support phases from the capture
   anim::IkOptions ik{.chain_length = 2, .max_iterations = 20, .tolerance = 5e-4};  // hip + knee
 };
