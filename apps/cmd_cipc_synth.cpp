@@ -332,6 +332,7 @@ int RunSynth(const SynthArgs& args) {
   std::array<long, 2> contact_frames{};
   double lowest = 1e9;
   double max_ik_error = 0;
+  double max_foot_jump = 0;  // largest per-frame foot step beyond the captured foot's
   double busy_seconds = 0;
   std::array<std::array<Vec3, 2>, 2> last_foot, last_stitch_foot;
   for (auto* feet : {&last_foot, &last_stitch_foot}) {
@@ -375,6 +376,14 @@ int RunSynth(const SynthArgs& args) {
           skate_sum[c] += travel;
           stitch_skate_sum[c] += (stitched.foot_w[k] - last_stitch_foot[c][k]).head<2>().norm();
           ++contact_frames[c];
+        }
+        if (f > 0) {
+          const int j = characters[c]->foot_joint[k];
+          const double captured = (characters[c]->joint_w(f, j).translation -
+                                   characters[c]->joint_w(f - 1, j).translation)
+                                      .norm();
+          max_foot_jump =
+              std::max(max_foot_jump, (mapped[c].foot_w[k] - last_foot[c][k]).norm() - captured);
         }
         last_foot[c][k] = mapped[c].foot_w[k];
         last_stitch_foot[c][k] = stitched.foot_w[k];
@@ -456,6 +465,7 @@ int RunSynth(const SynthArgs& args) {
                      {"contact_foot_frames", contact_frames[0] + contact_frames[1]},
                      {"lowest_foot_above_floor_m", lowest},
                      {"max_ik_error_m", max_ik_error},
+                     {"max_foot_jump_m", max_foot_jump},
                      {"ms_per_frame", ms_per_frame},
                      {"files",
                       {stems[0] + ".bvh", stems[1] + ".bvh", stems[0] + ".glb", stems[1] + ".glb",

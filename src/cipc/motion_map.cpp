@@ -59,6 +59,10 @@ Result<CapturedCharacter> PrepareCharacter(anim::Motion motion, std::string_view
     return MapError("contacts", "contact thresholds must be >= 0 and ordered (on <= off)");
   }
   if (!options.ik.Validate()) return MapError("ik", "IK options out of range");
+  if (!(options.min_swing_blend >= 0) || !std::isfinite(options.min_swing_blend)) {
+    return MapError("min_swing_blend",
+                    fmt::format("must be >= 0 s, is {}", options.min_swing_blend));
+  }
   if (motion.num_frames < 2) {
     return MapError(
         std::string(name),
@@ -166,39 +170,48 @@ MappedFrame MotionMapper::Map(int frame, const PendulumFrames& reference,
     for (int k = 0; k < 2; ++k) {
       const Transform& foot_w = c.joint_w(f, c.foot_joint[k]);
       const Vec2 captured_xy = foot_w.translation.head<2>();
+      // swing rule, from lift-off `from` to touch-down `to`: from the last support's pin (moved
+      // as the captured foot moves, turned by that support's map) to the foot map now, blended
+      // by a smoothstep over the swing, at least min_swing_blend long so a short lift cannot jump
+      const auto swing = [&](int from, int to, Vec2& xy, double& turn) {
+        if (from < 0 || support_start_[k] < 0) {
+          xy = foot_map.Apply(captured_xy);
+          turn = foot_map.angle;
+          return;
+        }
+        const int blend =
+            std::max(static_cast<int>(std::lround(options_.min_swing_blend * c.motion.frame_rate)),
+                     to >= 0 ? to - from : 1);
+        const double w = Smoothstep(static_cast<double>(f - from) / std::max(1, blend));
+        const Vec2 lifted = c.joint_w(from, c.foot_joint[k]).translation.head<2>();
+        const Vec2 a = pinned_[k] + Rotate(support_angle_[k], captured_xy - lifted);
+        const Vec2 b = foot_map.Apply(captured_xy);
+        xy = (1 - w) * a + w * b;
+        turn = support_angle_[k] + w * std::remainder(foot_map.angle - support_angle_[k], 2 * kPi);
+      };
       Vec2 target_xy;
       double angle;
       if (c.contact[k][f]) {
-        // support: the map of the touch-down keeps the foot where it landed (Fig. 5)
+        // support: the foot stays where it landed (Fig. 5); at the touch-down (f == start when
+        // frames come in order) the swing rule says where that is, so the foot lands smoothly
         const int start = c.touch_down[k][f];
         if (support_start_[k] != start) {
+          Vec2 landed;
+          double turn;
+          if (f == start) {
+            swing(f > 0 ? c.lift_off[k][f - 1] : -1, f, landed, turn);
+          } else {  // frames skipped: land on the map now
+            landed = foot_map.Apply(c.joint_w(start, c.foot_joint[k]).translation.head<2>());
+            turn = foot_map.angle;
+          }
           support_start_[k] = start;
-          support_map_[k] = foot_map;  // f == start when frames come in order
-          pinned_[k] = foot_map.Apply(c.joint_w(start, c.foot_joint[k]).translation.head<2>());
+          support_angle_[k] = turn;
+          pinned_[k] = landed;
         }
         target_xy = pinned_[k];
-        angle = support_map_[k].angle;
+        angle = support_angle_[k];
       } else {
-        // swing: from the last support's map (and its pinned point) to the foot map now, which
-        // is the next support's map when the foot lands
-        const int from = c.lift_off[k][f];
-        const int to = c.touch_down[k][f];
-        if (from < 0 || support_start_[k] < 0) {
-          target_xy = foot_map.Apply(captured_xy);
-          angle = foot_map.angle;
-        } else {
-          const int end =
-              to >= 0 ? to : from + static_cast<int>(std::lround(0.5 * c.motion.frame_rate));
-          const double w = Smoothstep(static_cast<double>(f - from) / std::max(1, end - from));
-          const Vec2 pin_offset =
-              pinned_[k] -
-              support_map_[k].Apply(c.joint_w(from, c.foot_joint[k]).translation.head<2>());
-          const Vec2 a = support_map_[k].Apply(captured_xy) + pin_offset;
-          const Vec2 b = foot_map.Apply(captured_xy);
-          target_xy = (1 - w) * a + w * b;
-          angle = support_map_[k].angle +
-                  w * std::remainder(foot_map.angle - support_map_[k].angle, 2 * kPi);
-        }
+        swing(c.lift_off[k][f], c.touch_down[k][f], target_xy, angle);
       }
       targets[k] = {.joint = c.foot_joint[k],
                     .position_w = Vec3(target_xy.x(), target_xy.y(), foot_w.translation.z())};

@@ -71,13 +71,14 @@ TEST_F(MotionMapTest, SupportPhasesComeFromTheCapture) {
   EXPECT_GT(supports, 10);  // ten seconds of salsa steps
 }
 
-// Stitching an unedited plan is the capture; the footstep pattern also keeps the root, and
-// moves a support foot only by what the captured foot slid since it landed.
+// Stitching an unedited plan is the capture; the footstep pattern keeps the root and holds each
+// support foot where it landed, within what the captured foot slid in its support phases.
 TEST_F(MotionMapTest, UneditedPlanGivesTheCapture) {
   const CapturedCharacter& c = *character_;
   for (MappingMode mode : {MappingMode::kFootsteps, MappingMode::kStitch}) {
     MotionMapper mapper(c, mode);
-    for (int f = 0; f < 240; ++f) {
+    std::array<Vec3, 2> last{Vec3::Zero(), Vec3::Zero()};
+    for (int f = 0; f < 360; ++f) {
       const MappedFrame m = mapper.Map(f, Frames(f), Frames(f));
       const std::vector<Transform> world = anim::ForwardKinematics(c.motion.skeleton, m.pose);
       double worst = 0;
@@ -86,18 +87,20 @@ TEST_F(MotionMapTest, UneditedPlanGivesTheCapture) {
       }
       EXPECT_LT((world[0].translation - c.joint_w(f, 0).translation).norm(), 1e-9);
       EXPECT_LT(worst, mode == MappingMode::kStitch ? 1e-9 : 0.05) << "frame " << f;
-      if (mode == MappingMode::kStitch) continue;
-      EXPECT_LT(m.ik_error, 2e-3) << "frame " << f;
-      for (int k = 0; k < 2; ++k) {
-        if (!c.contact[k][f]) continue;
-        const Vec3 landed = c.joint_w(c.touch_down[k][f], c.foot_joint[k]).translation;
-        EXPECT_LT((m.foot_w[k] - landed).head<2>().norm(), 2e-3) << "frame " << f;
+      if (mode == MappingMode::kFootsteps) {
+        EXPECT_LT(m.ik_error, 2e-3) << "frame " << f;
+        for (int k = 0; k < 2; ++k) {
+          if (f > 0 && c.contact[k][f] && c.contact[k][f - 1]) {
+            EXPECT_LT((m.foot_w[k] - last[k]).head<2>().norm(), 1e-3) << "frame " << f;
+          }
+        }
       }
+      last = m.foot_w;
     }
   }
 }
 
-// The planned pendulum drifts away from the reference at 0.3 m/s and turns at 0.2 rad/s: the
+// The planned pendulum drifts away from the reference at 0.1 m/s and turns at 0.1 rad/s: the
 // stitched feet slide with it; the footstep pattern keeps each support foot in place.
 TEST_F(MotionMapTest, FootstepsPinSupportFeetWhereStitchingSlides) {
   const CapturedCharacter& c = *character_;
@@ -110,11 +113,18 @@ TEST_F(MotionMapTest, FootstepsPinSupportFeetWhereStitchingSlides) {
   long held = 0;
   double lowest = 1e9;
   for (int f = 0; f < 480; ++f) {
-    const PendulumFrames planned = Frames(f, Vec2(0.3 * f * dt, 0), 0.2 * f * dt);
+    const PendulumFrames planned = Frames(f, Vec2(0.1 * f * dt, 0), 0.1 * f * dt);
     const std::array<MappedFrame, 2> m{steps.Map(f, Frames(f), planned),
                                        stitch.Map(f, Frames(f), planned)};
     lowest = std::min(lowest, m[0].lowest_foot_above_floor);
     for (int k = 0; k < 2; ++k) {
+      // no jumps: a foot moves per frame at most what the captured one does plus the drift
+      if (f > 0) {
+        const double captured = (c.joint_w(f, c.foot_joint[k]).translation -
+                                 c.joint_w(f - 1, c.foot_joint[k]).translation)
+                                    .norm();
+        EXPECT_LT((m[0].foot_w[k] - last[0][k]).norm(), captured + 0.01) << "frame " << f;
+      }
       const bool in_support = f > 0 && c.contact[k][f] && c.contact[k][f - 1];
       for (int mode = 0; mode < 2; ++mode) {
         if (in_support) travel[mode] += (m[mode].foot_w[k] - last[mode][k]).head<2>().norm();

@@ -9,14 +9,14 @@
 // Feet: the footstep pattern generator. The support and swing phases of each foot come from the
 // capture (anim/contacts.h on the captured foot heights and speeds). The local foot coordinates
 // are sampled from the planned trajectory (the COM frame by default, the paper's cart frame as
-// an option: FootFrame): at a touch-down the foot's map is the planned frame composed with the
-// inverse of the reference frame at that time, and the foot stays where
-// that map puts its captured touch-down position for the whole support phase (the paper: "the
-// end-effector stays at its desired position during each support phase"). In a swing phase the
-// foot follows its captured path, carried from the previous support's map to the current cart
-// map (smoothstep over the swing), which is the next support's map at its touch-down. The legs
-// reach the feet by IK (anim/ik.h: hip and knee), and each foot keeps its captured orientation
-// turned by its map, so a flat captured foot stays flat. Foot heights are the captured ones.
+// an option: FootFrame): the foot's map is the planned frame composed with the inverse of the
+// reference frame at the same time. A support foot stays where it landed for the whole phase
+// (the paper: "the end-effector stays at its desired position during each support phase"). A
+// swing foot follows its captured path, carried from the last support's pin to where the current
+// map puts it (smoothstep over the swing, at least min_swing_blend long), and lands where that
+// brings it: on the map at touch-down after a full swing. The legs reach the feet by IK
+// (anim/ik.h: hip and knee), and each foot keeps its captured orientation turned by its map, so
+// a flat captured foot stays flat. Foot heights are the captured ones.
 //
 // Everything is causal in the planned trajectory (only the capture is looked ahead in, for the
 // phase boundaries), so a live loop can map frame by frame.
@@ -75,6 +75,9 @@ struct MappingOptions {
   FootFrame foot_frame = FootFrame::kCom;
   anim::ContactThresholds contacts;  // support phases from the capture
   anim::IkOptions ik{.chain_length = 2, .max_iterations = 20, .tolerance = 5e-4};  // hip + knee
+  // [s] >= 0: shortest blend of a swing from the last pin to the current map; a shorter swing
+  // lands before the blend is done and its pin keeps the rest, which the next swing removes
+  double min_swing_blend = 0.25;
 };
 
 // A captured take prepared for mapping.
@@ -134,9 +137,10 @@ class MotionMapper {
   const CapturedCharacter& character_;
   MappingMode mode_;
   MappingOptions options_;
-  // per foot: the map of the support phase in progress or last finished, and its pinned point
-  std::array<GroundMap, 2> support_map_{};
-  std::array<Vec2, 2> pinned_{};
+  // per foot, of the support phase in progress or last finished: its map's turn and where the
+  // foot is pinned
+  std::array<double, 2> support_angle_{};
+  std::array<Vec2, 2> pinned_{Vec2::Zero(), Vec2::Zero()};
   std::array<int, 2> support_start_{-1, -1};
   std::vector<Transform> world_;
 };
