@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "tandem/models/balance.h"
 
@@ -33,6 +34,48 @@ TEST(CartPendulum, LinearizationMatchesNumericalJacobian) {
                                  AsVector(CartPendulumDerivative(kParams, AsState(s0), -h))) /
                                 (2 * h);
   EXPECT_LT((b_num - lin.b).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(CartPendulum, LinearModelIsTheLinearization) {
+  const LinearCartPendulum lin = LinearizeCartPendulum(kParams);
+  const CartPendulumState s{
+      .position = 0.3, .velocity = -0.7, .angle = 0.4, .angular_velocity = 1.1};
+  const Eigen::Vector4d expected = lin.a * AsVector(s) + lin.b * 25.0;
+  EXPECT_LT(
+      (AsVector(LinearCartPendulumDerivative(kParams, s, 25.0)) - expected).cwiseAbs().maxCoeff(),
+      1e-12);
+  // one RK4 step of a linear system with u held matches exp(A h) s + ∫ exp(A t) dt B u to O(h^5)
+  const double h = 1e-3;
+  CartPendulumState stepped = s;
+  StepLinearCartPendulum(kParams, 25.0, h, stepped);
+  Eigen::Matrix<double, 5, 5> aug = Eigen::Matrix<double, 5, 5>::Zero();
+  aug.topLeftCorner<4, 4>() = lin.a * h;
+  aug.topRightCorner<4, 1>() = lin.b * 25.0 * h;
+  Eigen::Matrix<double, 5, 5> e = Eigen::Matrix<double, 5, 5>::Identity(), term = e;
+  for (int k = 1; k < 20; ++k) {
+    term = term * aug / k;
+    e += term;
+  }
+  Eigen::Matrix<double, 5, 1> s5;
+  s5 << AsVector(s), 1.0;
+  EXPECT_LT((AsVector(stepped) - (e * s5).head<4>()).cwiseAbs().maxCoeff(), 1e-11);
+}
+
+// The balance loop designed on the linearization recovers the linear model from any lean; the
+// exact pendulum from the same lean falls (the reason the CIPC simulates the linear model).
+TEST(Balance, LinearModelRecoversFromLeansTheExactOneCannot) {
+  auto c = DesignBalanceController(kParams);
+  ASSERT_TRUE(c.ok());
+  CartPendulumState linear{.angle = 1.2}, exact{.angle = 1.2};
+  bool exact_fell = false;
+  for (int i = 0; i < 5000; ++i) {
+    StepLinearCartPendulum(kParams, BalanceForce(*c, linear, 0.0), 1e-3, linear);
+    StepCartPendulum(kParams, BalanceForce(*c, exact, 0.0), 1e-3, exact);
+    exact_fell = exact_fell || !(std::abs(exact.angle) < 0.5 * std::numbers::pi);
+  }
+  EXPECT_LT(std::abs(linear.angle), 1e-6);
+  EXPECT_LT(std::abs(linear.velocity), 1e-6);
+  EXPECT_TRUE(exact_fell);
 }
 
 TEST(CartPendulum, UncontrolledPendulumFallsAndConservesEnergy) {
