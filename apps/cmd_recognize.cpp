@@ -75,15 +75,17 @@ Result<recognition::RecognizerModel> LoadModel(const std::string& file) {
 }
 
 int RunTrain(const RecognizeArgs& args) {
-  auto specs = io::ReadActionSet(args.input);
-  if (!specs) return Fail(specs.error().message());
+  auto set = io::ReadTrainingSet(args.input);
+  if (!set) return Fail(set.error().message());
+  const std::vector<io::ClipSegmentSpec>* specs = &set->actions;
   const recognition::FeatureOptions features;
   const recognition::RecognizerOptions options;
   std::vector<recognition::ActionExample> examples;
   std::vector<FeatureTrack> negatives;
+  const std::size_t total = specs->size() + set->negatives.size();
   for (std::size_t i = 0; i < specs->size(); ++i) {
     const io::ClipSegmentSpec& spec = (*specs)[i];
-    std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, specs->size(), spec.label.c_str());
+    std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, total, spec.label.c_str());
     auto track = LoadTrack(spec.clip, features, spec.where);
     if (!track) return Fail(track.error().message());
     // the action part: as given, else the active range; the rest of the clip is a negative
@@ -95,6 +97,16 @@ int RunTrain(const RecognizeArgs& args) {
     }
     examples.push_back({spec.label, std::move(*track), first, last});
   }
+  // [[negative]] tables: motion known to hold none of the actions (locomotion, idle)
+  for (std::size_t i = 0; i < set->negatives.size(); ++i) {
+    const io::ClipSegmentSpec& spec = set->negatives[i];
+    std::fprintf(stderr, "[%zu/%zu] negative %s\n", specs->size() + i + 1, total,
+                 spec.clip.filename().string().c_str());
+    auto track = LoadTrack(spec.clip, features, spec.where);
+    if (!track) return Fail(track.error().message());
+    const auto [first, last] = FramesOf(*track, spec);
+    negatives.push_back(recognition::SliceTrack(*track, first, last));
+  }
   auto model = recognition::TrainRecognizer(examples, negatives, features, options);
   if (!model) return Fail(model.error().message());
   if (Status s = io::WriteFileAtomic(args.output, recognition::ModelToJson(*model)); !s) {
@@ -103,13 +115,15 @@ int RunTrain(const RecognizeArgs& args) {
   if (args.json) {
     nlohmann::json j;
     j["model"] = args.output;
+    j["negatives"] = set->negatives.size();
     for (const auto& a : model->actions) {
       j["actions"].push_back(
           {{"name", a.name}, {"frames", a.num_frames}, {"source_frames", a.source_frames}});
     }
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("trained %zu actions -> %s\n", model->actions.size(), args.output.c_str());
+    std::printf("trained %zu actions (%zu negative clips) -> %s\n", model->actions.size(),
+                set->negatives.size(), args.output.c_str());
     for (const auto& a : model->actions) {
       std::printf("  %-24s %d of %d frames learnt\n", a.name.c_str(), a.num_frames,
                   a.source_frames);
@@ -276,7 +290,10 @@ CommandRunner AddRecognizeCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("recognize", "Train, run and evaluate intention recognition");
   cmd->require_subcommand(1);
   CLI::App* train = cmd->add_subcommand("train", "Train a recognizer from ACTIONS.toml");
-  train->add_option("actions", args->input, "ACTIONS.toml ([[action]] name, clip, start, end)")
+  train
+      ->add_option(
+          "actions", args->input,
+          "ACTIONS.toml ([[action]] name, clip, start, end; [[negative]] clip, start, end)")
       ->required();
   train->add_option("-o,--output", args->output, "Model JSON to write")->required();
   train->add_flag("--json", args->json, "Print machine-readable JSON");

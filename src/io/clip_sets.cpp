@@ -13,48 +13,41 @@ namespace {
 
 constexpr std::size_t kMaxBytes = std::size_t{4} << 20;
 
-// The one table kind both files hold: `key` is "action" or "segment".
-Result<std::vector<ClipSegmentSpec>> Parse(std::string_view text, const std::filesystem::path& file,
-                                           std::string_view key, std::string_view label_key) {
-  const std::string what = fmt::format("cannot read {} list", key);
-  const std::string name = file.string();
+// The tables of one key ("action", "segment" or "negative") of a parsed file. `label_key` is the
+// table's required name field ("name", "action"), or empty for tables without one (negatives,
+// labelled "none").
+Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array, const std::string& name,
+                                                 const std::filesystem::path& file,
+                                                 std::string_view key, std::string_view label_key,
+                                                 const std::string& what) {
   const auto at = [&](const toml::source_region& where, std::string why) {
     return MakeFileError(what, name, static_cast<int>(where.begin.line),
                          static_cast<int>(where.begin.column), std::move(why));
   };
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    return at(e.source(), std::string(e.description()));
-  }
-  for (const auto& [k, v] : root) {
-    if (k.str() != key) {
-      return at(k.source(), fmt::format("unknown key '{}' (write [[{}]] tables)", k.str(), key));
-    }
-  }
-  const toml::array* array = root[key].as_array();
-  if (!array || array->empty()) {
-    return MakeFileError(what, name, 0, 0, fmt::format("no [[{}]] tables", key));
-  }
   std::vector<ClipSegmentSpec> out;
   std::set<std::string> labels;
   const std::filesystem::path folder = file.parent_path();
-  for (std::size_t i = 0; i < array->size(); ++i) {
-    const toml::table* table = array->get(i)->as_table();
+  for (std::size_t i = 0; i < array.size(); ++i) {
+    const toml::table* table = array.get(i)->as_table();
     const std::string path = fmt::format("{}[{}]", key, i);
-    if (!table) return at(array->get(i)->source(), path + " must be a table");
+    if (!table) return at(array.get(i)->source(), path + " must be a table");
     ClipSegmentSpec spec;
     spec.where =
         fmt::format("{}:{}:{}", name, table->source().begin.line, table->source().begin.column);
+    if (label_key.empty()) spec.label = "none";
     for (const auto& [k, v] : *table) {
       const std::string_view ks = k.str();
-      if (ks != label_key && ks != "clip" && ks != "start" && ks != "end") {
-        return at(k.source(), fmt::format("unknown key '{}' in {} (known: {}, clip, start, end)",
-                                          ks, path, label_key));
+      if ((label_key.empty() || ks != label_key) && ks != "clip" && ks != "start" && ks != "end") {
+        return at(k.source(),
+                  label_key.empty()
+                      ? fmt::format("unknown key '{}' in {} (known: clip, start, end)", ks, path)
+                      : fmt::format("unknown key '{}' in {} (known: {}, clip, start, end)", ks,
+                                    path, label_key));
       }
     }
-    for (std::string_view text_key : {label_key, std::string_view("clip")}) {
+    std::vector<std::string_view> text_keys = {"clip"};
+    if (!label_key.empty()) text_keys.insert(text_keys.begin(), label_key);
+    for (std::string_view text_key : text_keys) {
       const toml::node* node = table->get(text_key);
       if (!node) return at(table->source(), fmt::format("{}.{} is missing", path, text_key));
       if (!node->is_string() || node->as_string()->get().empty()) {
@@ -104,11 +97,59 @@ Result<std::vector<ClipSegmentSpec>> Parse(std::string_view text, const std::fil
   return out;
 }
 
+// A whole file: [[key]] tables (at least one) and, if `negatives` is given, optional
+// [[negative]] tables.
+Result<std::vector<ClipSegmentSpec>> Parse(std::string_view text, const std::filesystem::path& file,
+                                           std::string_view key, std::string_view label_key,
+                                           std::vector<ClipSegmentSpec>* negatives = nullptr) {
+  const std::string what = fmt::format("cannot read {} list", key);
+  const std::string name = file.string();
+  const auto at = [&](const toml::source_region& where, std::string why) {
+    return MakeFileError(what, name, static_cast<int>(where.begin.line),
+                         static_cast<int>(where.begin.column), std::move(why));
+  };
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    return at(e.source(), std::string(e.description()));
+  }
+  for (const auto& [k, v] : root) {
+    if (k.str() == key || (negatives && k.str() == "negative")) {
+      if (!v.is_array_of_tables()) {
+        return at(k.source(), fmt::format("'{}' must be [[{}]] tables", k.str(), k.str()));
+      }
+      continue;
+    }
+    return at(k.source(),
+              negatives ? fmt::format("unknown key '{}' (write [[{}]] and [[negative]] "
+                                      "tables)",
+                                      k.str(), key)
+                        : fmt::format("unknown key '{}' (write [[{}]] tables)", k.str(), key));
+  }
+  const toml::array* array = root[key].as_array();
+  if (!array || array->empty()) {
+    return MakeFileError(what, name, 0, 0, fmt::format("no [[{}]] tables", key));
+  }
+  auto out = ParseTables(*array, name, file, key, label_key, what);
+  if (!out) return out.error();
+  if (negatives) {
+    negatives->clear();
+    if (const toml::array* negative = root["negative"].as_array()) {
+      auto parsed = ParseTables(*negative, name, file, "negative", "", what);
+      if (!parsed) return parsed.error();
+      *negatives = std::move(*parsed);
+    }
+  }
+  return out;
+}
+
 Result<std::vector<ClipSegmentSpec>> Read(const std::filesystem::path& file, std::string_view key,
-                                          std::string_view label_key) {
+                                          std::string_view label_key,
+                                          std::vector<ClipSegmentSpec>* negatives = nullptr) {
   auto text = ReadFile(file, kMaxBytes);
   if (!text) return text.error();
-  return Parse(*text, file, key, label_key);
+  return Parse(*text, file, key, label_key, negatives);
 }
 
 }  // namespace
@@ -119,6 +160,20 @@ Result<std::vector<ClipSegmentSpec>> ParseActionSet(std::string_view text,
 }
 Result<std::vector<ClipSegmentSpec>> ReadActionSet(const std::filesystem::path& file) {
   return Read(file, "action", "name");
+}
+Result<TrainingSet> ParseTrainingSet(std::string_view text, const std::filesystem::path& file) {
+  TrainingSet set;
+  auto actions = Parse(text, file, "action", "name", &set.negatives);
+  if (!actions) return actions.error();
+  set.actions = std::move(*actions);
+  return set;
+}
+Result<TrainingSet> ReadTrainingSet(const std::filesystem::path& file) {
+  TrainingSet set;
+  auto actions = Read(file, "action", "name", &set.negatives);
+  if (!actions) return actions.error();
+  set.actions = std::move(*actions);
+  return set;
 }
 Result<std::vector<ClipSegmentSpec>> ParseSegmentSet(std::string_view text,
                                                      const std::filesystem::path& file) {

@@ -7,7 +7,8 @@ namespace tandem::recognition {
 namespace {
 
 constexpr const char* kFormat = "tandem-recognizer";
-constexpr int kVersion = 1;
+// 2: options.negative_share; thresholds calibrated against negatives as the recognizer scores them
+constexpr int kVersion = 2;
 using Json = nlohmann::json;
 
 // Reads fields of one JSON object, turning every problem into an Error at a JSON path.
@@ -53,13 +54,10 @@ std::string ModelToJson(const RecognizerModel& model) {
                    {"contact_speed_on", f.contacts.speed_on},
                    {"contact_speed_off", f.contacts.speed_off}};
   const RecognizerOptions& o = model.options;
-  j["options"] = {{"variance_share", o.variance_share},
-                  {"alpha", o.alpha},
-                  {"threshold_margin", o.threshold_margin},
-                  {"tolerance", o.tolerance},
-                  {"distinct_share", o.distinct_share},
-                  {"rest_share", o.rest_share},
-                  {"hold", o.hold}};
+  j["options"] = {{"variance_share", o.variance_share},     {"alpha", o.alpha},
+                  {"threshold_margin", o.threshold_margin}, {"tolerance", o.tolerance},
+                  {"distinct_share", o.distinct_share},     {"rest_share", o.rest_share},
+                  {"negative_share", o.negative_share},     {"hold", o.hold}};
   j["actions"] = Json::array();
   for (const ActionModel& a : model.actions) {
     j["actions"].push_back({{"name", a.name},
@@ -87,7 +85,12 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
     return r.Fail("format", std::string("must be \"") + kFormat + "\" (not a recognizer model)");
   }
   if (!j.contains("version") || j["version"] != kVersion) {
-    return r.Fail("version", "must be " + std::to_string(kVersion));
+    const std::string found = j.contains("version") ? j["version"].dump() : "missing";
+    return r.Fail("version", "must be " + std::to_string(kVersion) + ", found " + found +
+                                 (j.contains("version") && j["version"].is_number() &&
+                                          j["version"].get<double>() < kVersion
+                                      ? " (written by an older tandem: train the model again)"
+                                      : ""));
   }
   RecognizerModel model;
   const std::pair<const char*, double*> feature_fields[] = {
@@ -112,6 +115,7 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
       {"tolerance", &model.options.tolerance},
       {"distinct_share", &model.options.distinct_share},
       {"rest_share", &model.options.rest_share},
+      {"negative_share", &model.options.negative_share},
       {"hold", &model.options.hold}};
   auto options = r.Field(j, "", "options");
   if (!options) return options.error();

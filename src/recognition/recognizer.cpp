@@ -142,6 +142,51 @@ FeatureTrack Retimed(const FeatureTrack& track, double tempo) {
   return out;
 }
 
+int HoldFrames(const RecognizerOptions& options, const FeatureOptions& features) {
+  return std::max(1, static_cast<int>(std::lround(options.hold * features.frame_rate)));
+}
+
+// Lowers level[D] to what a negative track scores as the recognizer would score it: each frame
+// against the subspace of its free set, smoothed across frames (Eq. 4), and, since an action is
+// only reported after being under its threshold for `hold_frames` frames in a row, the largest
+// E_t of the hold window ending at each frame. The free set is the frame's own D_t, and also
+// every superset of it (D_t | X for each fixed X): a negative seen with more effectors free (a
+// foot the contact detector misses on another floor) must not pass either. A threshold below
+// level[D] lets no frame of the negative complete a hold with free set D.
+void NegativeLevels(const std::vector<Subspace>& subspaces, const FeatureTrack& track, double alpha,
+                    int hold_frames, std::array<double, kNumMasks>& level) {
+  Eigen::VectorXd centred(kFeatureSize);
+  Eigen::VectorXd u(kFeatureSize);
+  std::vector<double> smoothed;
+  smoothed.reserve(track.num_frames);
+  std::vector<EffectorMask> masks;
+  masks.reserve(track.num_frames);
+  for (int extra = 0; extra < kNumMasks; ++extra) {
+    smoothed.clear();
+    masks.clear();
+    double e_prev = 0;
+    for (int f = 0; f < track.num_frames; ++f) {
+      const EffectorMask own = track.free[f] & kAllEffectors;
+      if (own == 0) continue;  // the recognizer skips such frames and keeps E_t
+      const EffectorMask free = own | static_cast<EffectorMask>(extra);
+      int frame = 0;
+      const double e = FrameError(subspaces[free], track.frame(f), centred, u, &frame);
+      e_prev = smoothed.empty() ? e : alpha * e + (1 - alpha) * e_prev;
+      smoothed.push_back(e_prev);
+      masks.push_back(free);
+    }
+    // a recognizer started at the track's first frame needs hold_frames frames to report, so
+    // only full windows count (a track shorter than that: the whole track)
+    const int n = static_cast<int>(smoothed.size());
+    const int hold = std::min(hold_frames, n);
+    for (int f = hold - 1; f < n; ++f) {
+      double window = 0;
+      for (int g = f - hold + 1; g <= f; ++g) window = std::max(window, smoothed[g]);
+      level[masks[f]] = std::min(level[masks[f]], window);
+    }
+  }
+}
+
 double Percentile(std::vector<double> values, double p) {
   if (values.empty()) return 0;
   const std::size_t k = std::min(values.size() - 1, static_cast<std::size_t>(p * values.size()));
@@ -154,7 +199,7 @@ double Percentile(std::vector<double> values, double p) {
 bool RecognizerOptions::Validate() const {
   return variance_share > 0 && variance_share <= 1 && alpha > 0 && alpha <= 1 &&
          threshold_margin > 0 && tolerance > 0 && distinct_share >= 0 && distinct_share < 1 &&
-         rest_share > 0;
+         rest_share > 0 && negative_share > 0 && negative_share <= 1;
 }
 
 Result<RecognizerModel> TrainRecognizer(std::span<const ActionExample> examples,
@@ -220,10 +265,21 @@ Result<RecognizerModel> TrainRecognizer(std::span<const ActionExample> examples,
     kept.free = action.free;
 
     // tau_k per effector set: the example replayed at other tempos gives the positive level;
-    // the negatives, if any, cap it from above but never below that level
+    // the negatives, scored as the recognizer would score them, cap it from above but never
+    // below that level
+    std::vector<Subspace> subspaces(kNumMasks);
     for (int mask = 1; mask < kNumMasks; ++mask) {
-      const Subspace s =
+      subspaces[mask] =
           BuildSubspace(action, static_cast<EffectorMask>(mask), options.variance_share);
+    }
+    const int hold_frames = HoldFrames(options, features);
+    std::array<double, kNumMasks> negative_level;
+    negative_level.fill(kInf);
+    for (const FeatureTrack& neg : negatives) {
+      NegativeLevels(subspaces, neg, options.alpha, hold_frames, negative_level);
+    }
+    for (int mask = 1; mask < kNumMasks; ++mask) {
+      const Subspace& s = subspaces[mask];
       std::vector<double> positive;
       for (double tempo : kCalibrationTempos) {
         const std::vector<double> e = SmoothedErrors(s, Retimed(kept, tempo), options.alpha);
@@ -233,20 +289,15 @@ Result<RecognizerModel> TrainRecognizer(std::span<const ActionExample> examples,
       const int num_free = std::popcount(static_cast<unsigned>(mask));
       const double floor = options.tolerance * options.tolerance * num_free;
       double tau = std::max(options.threshold_margin * level, floor);
-      double negative_min = kInf;
-      for (const FeatureTrack& neg : negatives) {
-        for (double e : SmoothedErrors(s, neg, options.alpha))
-          negative_min = std::min(negative_min, e);
-      }
-      if (negative_min < tau) tau = std::max(level, negative_min);
+      const double negative_cap = options.negative_share * negative_level[mask];
+      if (negative_cap < tau) tau = std::max(level, negative_cap);
       // never so loose that the rest pose itself would pass: at most rest_share of the smallest
       // squared distance (over D) from a kept example frame to the rest pose
-      const std::vector<int> idx = IndicesOf(static_cast<EffectorMask>(mask));
       double rest_distance = kInf;
       for (int f = 0; f < action.num_frames; ++f) {
         const double* w = action.example.data() + static_cast<std::size_t>(f) * kFeatureSize;
         double d0 = 0, d1 = 0;
-        for (int i : idx) {
+        for (int i : s.idx) {
           d0 += (w[i] - rest0[i]) * (w[i] - rest0[i]);
           d1 += (w[i] - rest1[i]) * (w[i] - rest1[i]);
         }
@@ -288,8 +339,7 @@ Result<Recognizer> Recognizer::Create(const RecognizerModel& model) {
   if (!model.options.Validate()) return Error{what, "options", "recognizer options out of range"};
   auto impl = std::make_unique<Impl>();
   impl->alpha = model.options.alpha;
-  impl->hold.frames =
-      std::max(1, static_cast<int>(std::lround(model.options.hold * model.features.frame_rate)));
+  impl->hold.frames = HoldFrames(model.options, model.features);
   for (std::size_t k = 0; k < model.actions.size(); ++k) {
     const ActionModel& a = model.actions[k];
     const std::string where = "actions[" + std::to_string(k) + "] (" + a.name + ")";

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -123,6 +124,33 @@ TEST_F(RecognizeCliTest, BadActionTomlNamesTheLine) {
   EXPECT_NE(r.err.find("must be after start"), std::string::npos) << r.err;
 }
 
+TEST_F(RecognizeCliTest, NegativesTrainAndTheirErrorsNameTheLine) {
+  const std::string actions = "[[action]]\nname = \"wave\"\nclip = \"" +
+                              Mocap("bandai2_wave-right-hand_normal_001.bvh") + "\"\n";
+  Write(dir_ / "a.toml", actions + "\n[[negative]]\nclip = \"" +
+                             Mocap("bandai2_run_normal_001.bvh") + "\"\nstart = 0.5\n");
+  CliRun r = Tandem("recognize train " + Quote((dir_ / "a.toml").string()) + " -o " +
+                    Quote((dir_ / "m.json").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["negatives"], 1);
+
+  Write(dir_ / "b.toml", actions + "\n[[negative]]\nclip = \"x.bvh\"\nname = \"walk\"\n");
+  r = Tandem("recognize train " + Quote((dir_ / "b.toml").string()) + " -o " +
+             Quote((dir_ / "n.json").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("b.toml:7:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("unknown key 'name' in negative[0]"), std::string::npos) << r.err;
+
+  Write(dir_ / "c.toml", actions + "\n[[negative]]\nclip = \"" +
+                             Mocap("parser_pybvh_rotation_first_root.bvh") + "\"\n");
+  r = Tandem("recognize train " + Quote((dir_ / "c.toml").string()) + " -o " +
+             Quote((dir_ / "n.json").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("end effectors"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("c.toml:5:1"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "n.json"));
+}
+
 TEST_F(RecognizeCliTest, ClipWithoutEffectorsIsNamed) {
   Write(dir_ / "a.toml", "[[action]]\nname = \"fixture\"\nclip = \"" +
                              Mocap("parser_pybvh_rotation_first_root.bvh") + "\"\n");
@@ -157,6 +185,29 @@ TEST_F(RecognizeCliTest, BadModelFilesAreNamed) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("options.alpha"), std::string::npos) << r.err;
 
+  model = nlohmann::json::parse(Slurp(dir_ / "model.json"));
+  model["version"] = 1;
+  Write(dir_ / "v1.json", model.dump());
+  r = Tandem("recognize run " + Quote((dir_ / "v1.json").string()) + " " + perf);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("v1.json: version"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("train the model again"), std::string::npos) << r.err;
+
+  model = nlohmann::json::parse(Slurp(dir_ / "model.json"));
+  model["actions"][0]["threshold"][5] = -1.0;
+  Write(dir_ / "tau.json", model.dump());
+  r = Tandem("recognize run " + Quote((dir_ / "tau.json").string()) + " " + perf);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("actions[0] (wave)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("effector set 5"), std::string::npos) << r.err;
+
+  // a performance without the effectors recognition needs
+  r = Tandem("recognize run " + Quote((dir_ / "model.json").string()) + " " +
+             Quote(Mocap("parser_pybvh_rotation_first_root.bvh")));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("parser_pybvh_rotation_first_root.bvh"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("end effectors"), std::string::npos) << r.err;
+
   Write(dir_ / "other.json", "{\"format\": \"gltf\"}");
   r = Tandem("recognize run " + Quote((dir_ / "other.json").string()) + " " + perf);
   EXPECT_EQ(r.exit_code, 1);
@@ -174,17 +225,19 @@ TEST_F(RecognizeCliTest, EvalRejectsUnknownActions) {
   EXPECT_NE(r.err.find("action 'jump' is not in the model"), std::string::npos) << r.err;
 }
 
-// Issue 5's acceptance split: train each action on its normal take, test on other styles and
-// another take, locomotion for false positives; the same model scored with the DTW baseline.
-// The bounds are the figures measured on this data (docs/recognition.md), so a change that makes
-// recognition worse fails here; the issue's targets are checked in the test after this one.
-// measured on the shared set (docs/recognition.md): 4 of 6 detected, 2 false onsets in
-// 0.67 min of locomotion, median latency 15 % (DTW 17 %)
-constexpr double kPcaDetectionMin = 4.0 / 6.0 - 1e-9;
-constexpr double kPcaFalsePositivesMax = 3.0;
-constexpr double kPcaLatencyMax = 0.20;
-constexpr double kDtwDetectionMin = 4.0 / 6.0 - 1e-9;
-constexpr double kDtwFalsePositivesMax = 3.0;
+// Issue 5's acceptance split (examples/recognition, docs/recognition.md): train each action on
+// its normal take with training negatives (five locomotion clips and the other non-action
+// captures), test on the other styles, another rig and body size, idle standing and the seven
+// other locomotion clips; the same model scored with the DTW baseline. The bounds are the
+// figures measured on this data, so a change that makes recognition worse fails here; the
+// issue's targets that are not met are checked in DISABLED_IssueTargets.
+// measured: PCA 3 of 6 detected, 0 false onsets in 0.49 min, median latency 22 %;
+// DTW 2 of 6, 0 false onsets, 14 %
+constexpr double kPcaDetectionMin = 3.0 / 6.0 - 1e-9;
+constexpr double kPcaFalsePositivesMax = 1.0;  // the issue's target: a single onset fails
+constexpr double kPcaLatencyMax = 0.35;        // the issue's target
+constexpr double kDtwDetectionMin = 2.0 / 6.0 - 1e-9;
+constexpr double kDtwFalsePositivesMax = 1.0;
 
 class RecognitionAcceptanceTest : public RecognizeCliTest {
  protected:
@@ -213,7 +266,7 @@ class RecognitionAcceptanceTest : public RecognizeCliTest {
 TEST_F(RecognitionAcceptanceTest, MeasuredFigures) {
   const auto pca = Eval("pca");
   EXPECT_EQ(pca["action_segments"], 6);
-  EXPECT_GT(pca["none_minutes"].get<double>(), 0.5);
+  EXPECT_GT(pca["none_minutes"].get<double>(), 0.45);
   EXPECT_GE(pca["detection_rate"].get<double>(), kPcaDetectionMin);
   EXPECT_LE(pca["false_positives_per_min"].get<double>(), kPcaFalsePositivesMax);
   EXPECT_LE(pca["median_latency_fraction"].get<double>(), kPcaLatencyMax);
@@ -223,8 +276,31 @@ TEST_F(RecognitionAcceptanceTest, MeasuredFigures) {
   EXPECT_LE(dtw["false_positives_per_min"].get<double>(), kDtwFalsePositivesMax);
 }
 
-// Issue 5's targets. Not met yet (docs/recognition.md: 67 % detected, 3 false positives per
-// minute), so disabled rather than deleted: run with --gtest_also_run_disabled_tests.
+// The split is honest only if no clip is used both to train and to test.
+TEST_F(RecognitionAcceptanceTest, TrainAndTestClipsAreDisjoint) {
+  const auto clips = [](const std::string& text) {
+    std::set<std::string> out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      const auto at = line.find("clip = \"");
+      if (at == std::string::npos || line.find('#') < at) continue;
+      const auto begin = at + 8;
+      out.insert(line.substr(begin, line.find('"', begin) - begin));
+    }
+    return out;
+  };
+  const std::set<std::string> train = clips(ExampleToml("actions.toml"));
+  const std::set<std::string> test = clips(ExampleToml("test.toml"));
+  EXPECT_GE(train.size(), 11u + 5u);
+  EXPECT_GE(test.size(), 6u + 7u);
+  for (const std::string& clip : test) {
+    EXPECT_EQ(train.count(clip), 0u) << clip << " is in both actions.toml and test.toml";
+    EXPECT_TRUE(fs::exists(clip)) << clip;
+  }
+}
+
+// Issue 5's targets. The detection target is not met on this split (docs/recognition.md: 3 of
+// 6 detected), so disabled rather than deleted: run with --gtest_also_run_disabled_tests.
 TEST_F(RecognitionAcceptanceTest, DISABLED_IssueTargets) {
   const auto pca = Eval("pca");
   EXPECT_GE(pca["detection_rate"].get<double>(), 0.9);

@@ -38,6 +38,7 @@ TEST(ModelJsonTest, RoundTripsExactly) {
   EXPECT_EQ(a.start_time, 1.25);
   EXPECT_EQ(a.frame_rate, 30.0);
   EXPECT_EQ(back->options.alpha, model.options.alpha);
+  EXPECT_EQ(back->options.negative_share, model.options.negative_share);
   EXPECT_EQ(back->features.velocity_scale, model.features.velocity_scale);
 }
 
@@ -50,8 +51,22 @@ TEST(ModelJsonTest, ErrorsNameTheField) {
   };
   const nlohmann::json good = nlohmann::json::parse(ModelToJson(SmallModel()));
   nlohmann::json j = good;
-  j["version"] = 2;
+  j["version"] = 3;
   expect(j, "version");
+  j = good;
+  j["version"] = 1;  // before negative_share: refused with a hint to retrain
+  {
+    auto old = ModelFromJson(j.dump(), "m.json");
+    ASSERT_FALSE(old.ok());
+    EXPECT_NE(old.error().why.find("found 1"), std::string::npos) << old.error().why;
+    EXPECT_NE(old.error().why.find("train the model again"), std::string::npos) << old.error().why;
+  }
+  j = good;
+  j["options"].erase("negative_share");
+  expect(j, "options.negative_share");
+  j = good;
+  j["options"]["negative_share"] = 1.5;
+  expect(j, "options");
   j = good;
   j.erase("features");
   expect(j, "features");

@@ -62,6 +62,8 @@ TEST_F(RecognizerTest, OptionsValidity) {
   EXPECT_FALSE(RecognizerOptions{.alpha = 0}.Validate());
   EXPECT_FALSE(RecognizerOptions{.tolerance = -1}.Validate());
   EXPECT_FALSE(RecognizerOptions{.distinct_share = 1}.Validate());
+  EXPECT_FALSE(RecognizerOptions{.negative_share = 0}.Validate());
+  EXPECT_FALSE(RecognizerOptions{.negative_share = 1.01}.Validate());
 }
 
 TEST_F(RecognizerTest, DropsTheRestPoseFromTheExample) {
@@ -113,6 +115,50 @@ TEST_F(RecognizerTest, StandingStillIsNotAnAction) {
   for (const FeatureTrack* track : {wave_, raise_}) {
     for (const Recognition& r : RecognizeTrack(*recognizer, StandStill(*track, 60))) {
       EXPECT_EQ(r.action, -1);
+    }
+  }
+}
+
+int Onsets(const std::vector<Recognition>& out) {
+  int onsets = 0;
+  int previous = -1;
+  for (const Recognition& r : out) {
+    onsets += r.action >= 0 && r.action != previous;
+    previous = r.action;
+  }
+  return onsets;
+}
+
+// Thresholds are calibrated against negatives scored as the recognizer scores them (own free
+// sets and their supersets, smoothing, hold), so a trained negative is not recognized, also when
+// the contact detector sees more effectors free, and a model without it still fires there.
+TEST_F(RecognizerTest, NegativesAreNotRecognized) {
+  const FeatureTrack gestures = Track("cmu_131_01_start_walk_stop_maxrelease.bvh");
+  const std::vector<ActionExample> examples = {{"wave", *wave_}, {"raise", *raise_}};
+  auto plain = Recognizer::Create(*TrainRecognizer(examples, {}, {}, {}));
+  ASSERT_TRUE(plain.ok());
+  EXPECT_GT(Onsets(RecognizeTrack(*plain, gestures)), 0) << "the negative must matter";
+
+  const std::vector<FeatureTrack> negatives = {gestures};
+  auto model = TrainRecognizer(examples, negatives, {}, {});
+  ASSERT_TRUE(model.ok()) << model.error().message();
+  auto calibrated = Recognizer::Create(*model);
+  ASSERT_TRUE(calibrated.ok());
+  EXPECT_EQ(Onsets(RecognizeTrack(*calibrated, gestures)), 0);
+  FeatureTrack all_free = gestures;
+  all_free.free.assign(all_free.num_frames, kAllEffectors);
+  EXPECT_EQ(Onsets(RecognizeTrack(*calibrated, all_free)), 0);
+  // the examples themselves are still recognized
+  EXPECT_GT(Onsets(RecognizeTrack(*calibrated, *wave_)), 0);
+  EXPECT_GT(Onsets(RecognizeTrack(*calibrated, *raise_)), 0);
+  // and negative_share = 1 is looser than the default
+  RecognizerOptions loose;
+  loose.negative_share = 1.0;
+  auto loose_model = TrainRecognizer(examples, negatives, {}, loose);
+  ASSERT_TRUE(loose_model.ok());
+  for (std::size_t k = 0; k < examples.size(); ++k) {
+    for (int mask = 1; mask < kNumMasks; ++mask) {
+      EXPECT_GE(loose_model->actions[k].threshold[mask], model->actions[k].threshold[mask]);
     }
   }
 }

@@ -1,5 +1,6 @@
 // The TOML files of `tandem recognize`: ACTIONS.toml ([[action]] tables: name, clip, start,
-// end) and TEST.toml ([[segment]] tables: clip, action, start, end). Clip paths are relative to
+// end; optional [[negative]] tables: clip, start, end, motion known to hold none of the actions)
+// and TEST.toml ([[segment]] tables: clip, action, start, end). Clip paths are relative to
 // the TOML file; times are seconds in the clip. Errors name file:line:column and the field.
 #pragma once
 
@@ -26,6 +27,14 @@ struct ClipSegmentSpec {
 Result<std::vector<ClipSegmentSpec>> ReadActionSet(const std::filesystem::path& file);
 Result<std::vector<ClipSegmentSpec>> ParseActionSet(std::string_view text,
                                                     const std::filesystem::path& file);
+
+// ACTIONS.toml with its [[negative]] tables (label "none"); ReadActionSet accepts no negatives.
+struct TrainingSet {
+  std::vector<ClipSegmentSpec> actions;
+  std::vector<ClipSegmentSpec> negatives;
+};
+Result<TrainingSet> ReadTrainingSet(const std::filesystem::path& file);
+Result<TrainingSet> ParseTrainingSet(std::string_view text, const std::filesystem::path& file);
 
 // Reads TEST.toml: at least one [[segment]] with a `clip` and an `action` (a name or "none").
 Result<std::vector<ClipSegmentSpec>> ReadSegmentSet(const std::filesystem::path& file);

@@ -49,10 +49,13 @@ struct RecognizerOptions {
   double tolerance = 0.25;
   // [0, 1): example frames whose squared distance from the clip's rest pose (first and last
   // frame) is below this share of the largest one are not learnt
-  double distinct_share = 0.3;
+  double distinct_share = 0.2;
   // > 0: tau_k(D) is at most this share of the smallest squared distance (over D) from a learnt
   // example frame to the rest pose, so standing still is never recognized
   double rest_share = 0.8;
+  // (0, 1]: tau_k(D) is at most this share of the lowest score a negative reaches with free set
+  // D, because a negative not seen in training comes closer than the ones that were
+  double negative_share = 0.6;
   // [s] >= 0: an action is reported once it has been the best match under its threshold for
   // this long without a break (one frame at least), so a resemblance of a frame or two is not an
   // onset; it delays every detection by as much
