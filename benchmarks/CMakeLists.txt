@@ -21,7 +21,7 @@ target_link_libraries(physics_bench PRIVATE tandem::control tandem::physics tand
                       tandem::core benchmark::benchmark mujoco::mujoco fmt::fmt Threads::Threads
                       tandem_build_flags)
 
-# recognition_bench: per-frame cost of the PCA recognizer and the DTW baseline (10 actions), and
+# recognition_bench: per-frame cost of the PCA recognizer and the DTW baseline (10 and 11 actions), and
 # of LS composition + pose repair.
 add_executable(recognition_bench recognition_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
 target_include_directories(recognition_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -1,7 +1,8 @@
-// Recognition cost per performance frame with the ten actions of examples/recognition (each
-// trained on its normal take from the shared captures): the PCA recognizer against the DTW
-// baseline, and the feature extraction that feeds both (per frame of a 30 Hz track). Budget
-// (architecture.md): recognition <= 20 us per frame for 10 actions.
+// Recognition cost per performance frame with the actions of examples/recognition (each trained
+// on its normal take from the shared captures): the first ten (the budget's count) and all
+// eleven, the PCA recognizer against the DTW baseline, and the feature extraction that feeds
+// both (per frame of a 30 Hz track). Budget (architecture.md): recognition <= 20 us per frame
+// for 10 actions.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -32,6 +33,7 @@ constexpr const char* kActions[][2] = {
     {"guide", "bandai1_guide_normal_001.bvh"},
     {"punch", "bandai1_punch_normal_001.bvh"},
     {"slash", "bandai1_slash_normal_001.bvh"},
+    {"kick", "bandai1_kick_normal_001.bvh"},
 };
 
 anim::Motion LoadMotion(const char* name) {
@@ -72,29 +74,39 @@ const Fixture& Data() {
   return fixture;
 }
 
+// The fixture's model with its first `count` actions (each action's model is independent of the
+// others).
+RecognizerModel FirstActions(const RecognizerModel& model, std::int64_t count) {
+  RecognizerModel out = model;
+  out.actions.resize(static_cast<std::size_t>(count));
+  return out;
+}
+
 void BM_PcaRecognizerStep(benchmark::State& state) {
   const Fixture& d = Data();
-  auto recognizer = Recognizer::Create(d.model);
+  const RecognizerModel model = FirstActions(d.model, state.range(0));
+  auto recognizer = Recognizer::Create(model);
   int f = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(recognizer->Step(d.performance.frame(f), d.performance.free[f]));
     f = (f + 1) % d.performance.num_frames;
   }
-  state.counters["actions"] = static_cast<double>(d.model.actions.size());
+  state.counters["actions"] = static_cast<double>(model.actions.size());
 }
-BENCHMARK(BM_PcaRecognizerStep);
+BENCHMARK(BM_PcaRecognizerStep)->Arg(10)->Arg(11);
 
 void BM_DtwBaselineStep(benchmark::State& state) {
   const Fixture& d = Data();
-  auto recognizer = DtwRecognizer::Create(d.model);
+  const RecognizerModel model = FirstActions(d.model, state.range(0));
+  auto recognizer = DtwRecognizer::Create(model);
   int f = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(recognizer->Step(d.performance.frame(f), d.performance.free[f]));
     f = (f + 1) % d.performance.num_frames;
   }
-  state.counters["actions"] = static_cast<double>(d.model.actions.size());
+  state.counters["actions"] = static_cast<double>(model.actions.size());
 }
-BENCHMARK(BM_DtwBaselineStep);
+BENCHMARK(BM_DtwBaselineStep)->Arg(10)->Arg(11);
 
 void BM_FeaturesPerFrame(benchmark::State& state) {
   const anim::Motion motion = LoadMotion("bandai1_byebye_happy_001.bvh");
