@@ -29,6 +29,15 @@ target_compile_definitions(recognition_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="
 target_link_libraries(recognition_bench PRIVATE tandem::recognition tandem::control tandem::io
                       benchmark::benchmark
                       tandem_build_flags)
+# recognition_validation: how the recognizer's threshold constants were chosen on training data
+# only (leave-one-negative-clip-out, mirrored takes; docs/recognition.md). Not a benchmark.
+add_executable(recognition_validation recognition_validation.cpp
+               ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
+target_include_directories(recognition_validation PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(recognition_validation PRIVATE
+                           TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_link_libraries(recognition_validation PRIVATE tandem::recognition tandem::io
+                      tandem_build_flags)
 # server_bench: the live server on loopback, 4 performers and 16 viewers (docs/performance.md).
 if(TANDEM_BUILD_SERVER)
   find_package(GTest REQUIRED)  # the tests' scene helper reports through gtest
