@@ -152,7 +152,8 @@ int HoldFrames(const RecognizerOptions& options, const FeatureOptions& features)
 // E_t of the hold window ending at each frame. The free set is the frame's own D_t, and also
 // every superset of it (D_t | X for each fixed X): a negative seen with more effectors free (a
 // foot the contact detector misses on another floor) must not pass either. A threshold below
-// level[D] lets no frame of the negative complete a hold with free set D.
+// level[D] lets no hold window ending with free set D pass (a window whose frames have other free
+// sets too is charged to its last frame's set: an approximation of the per-frame rule).
 void NegativeLevels(const std::vector<Subspace>& subspaces, const FeatureTrack& track, double alpha,
                     int hold_frames, std::array<double, kNumMasks>& level) {
   Eigen::VectorXd centred(kFeatureSize);
