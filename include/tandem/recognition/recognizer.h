@@ -54,7 +54,8 @@ struct RecognizerOptions {
   // example frame to the rest pose, so standing still is never recognized
   double rest_share = 0.8;
   // (0, 1]: tau_k(D) is at most this share of the lowest score a negative reaches with free set
-  // D, because a negative not seen in training comes closer than the ones that were
+  // D, because a negative not seen in training comes closer than the ones that were (0.6: chosen
+  // by leave-one-negative-out validation on the training set, docs/recognition.md)
   double negative_share = 0.6;
   // [s] >= 0: an action is reported once it has been the best match under its threshold for
   // this long without a break (one frame at least), so a resemblance of a frame or two is not an
@@ -99,11 +100,13 @@ struct RecognizerModel {
 
 // Trains one model per example (names must be unique and non-empty, each track >= 3 frames;
 // otherwise an Error naming the action). `negatives` are tracks known to contain none of the
-// actions (standing still, the trimmed-off parts of the examples); they may be empty. Example
-// frames close to the clip's own first or last frame (the rest pose) are dropped: they show no
-// action (docs/recognition.md). Each
-// threshold is raised, if needed, so that the example itself is recognized, and lowered, if
-// possible, so that no negative frame is (docs/recognition.md).
+// actions (locomotion, standing still, the trimmed-off parts of the examples); they may be
+// empty. Example frames close to the clip's own first or last frame (the rest pose) are
+// dropped: they show no action (docs/recognition.md). Each threshold is raised, if needed, so
+// that the example itself is recognized, and lowered, if possible, to negative_share of the
+// lowest level a negative reaches when the recognizer runs over it (its own free sets and their
+// supersets, smoothed, over full hold windows), so that no negative is recognized
+// (docs/recognition.md). Costs about 32 recognizer passes over every negative per action.
 Result<RecognizerModel> TrainRecognizer(std::span<const ActionExample> examples,
                                         std::span<const FeatureTrack> negatives,
                                         const FeatureOptions& features,
