@@ -397,7 +397,6 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
     }
     return best;
   };
-  double mass_left = 0;
   for (Body& body : model.bodies) {
     const SegmentTraits& traits = TraitsOf(body.segment);
     body.kind = traits.joint;
@@ -498,7 +497,6 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
         body.com = body.box_center;
       }
     }
-    mass_left += body.mass;
   }
   // a rig without a separate abdomen gives its mass to the thorax
   if (!has(Segment::kAbdomen)) {
