@@ -12,6 +12,7 @@
 #include "character.h"
 #include "commands.h"
 #include "scene_setup.h"
+#include "tandem/anim/kinematics.h"
 #include "tandem/control/simulation.h"
 #include "tandem/io/bvh.h"
 #include "tandem/io/file.h"
@@ -41,7 +42,38 @@ struct Recorded {
   long steps = 0;
   int divergences = 0;
   int falls = 0;
+  double ls_simulated_error_max = 0;  // [m] simulated effectors to their LS repair targets
 };
+
+// What an LS character's policy did over its motion (docs/ls-control.md): the repair targets'
+// distances before and after repair, and x per body (at the body's joint): mean, min and max.
+nlohmann::json LsSummary(const control::CharacterSetup& setup,
+                         const std::vector<control::LsFrame>& frames) {
+  double before = 0, after = 0;
+  long constrained = 0;
+  for (const control::LsFrame& f : frames) {
+    if (getenv("LSDBG")) fprintf(stderr, "t_e=%.2f before=%.3f after=%.4f it=%d\n", f.example_time, f.error_before, f.error_after, f.iterations);
+    if (f.targets.empty()) continue;
+    ++constrained;
+    before = std::max(before, f.error_before);
+    after = std::max(after, f.error_after);
+  }
+  nlohmann::json x = nlohmann::json::object();
+  for (const anim::Body& b : setup.body.bodies) {
+    double sum = 0, lo = 1, hi = 0;
+    for (const control::LsFrame& f : frames) {
+      sum += f.x[b.joint];
+      lo = std::min(lo, f.x[b.joint]);
+      hi = std::max(hi, f.x[b.joint]);
+    }
+    x[b.name] = {{"mean", frames.empty() ? 0.0 : sum / frames.size()}, {"min", lo}, {"max", hi}};
+  }
+  return {{"frames", frames.size()},
+          {"constrained_frames", constrained},
+          {"constraint_error_before_max_m", before},
+          {"constraint_error_max_m", after},
+          {"x", x}};
+}
 
 int RunScene(const RunArgs& args) {
   const auto wall_start = std::chrono::steady_clock::now();
@@ -54,6 +86,7 @@ int RunScene(const RunArgs& args) {
   auto built = BuildSimulationSpec(*scene);
   if (!built) return Fail(built.error().message());
   control::SimulationSpec spec = std::move(built->spec);
+  const std::vector<std::vector<control::LsFrame>> ls_frames = std::move(built->ls_frames);
   std::vector<Recorded> recorded;
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     Recorded r;
@@ -113,7 +146,27 @@ int RunScene(const RunArgs& args) {
                          m.tracking_error_max, m.root_height, m.contacts, m.kinetic_energy);
       for (double y : m.y) csv += fmt::format(",{:.4f}", y);
       for (double e : m.body_errors) csv += fmt::format(",{:.5f}", e);
-      recorded[c].simulated.AppendFrame(sim->SimulatedPose(c));
+      const anim::Pose simulated = sim->SimulatedPose(c);
+      recorded[c].simulated.AppendFrame(simulated);
+      // an LS character: how far the simulated effectors are from the repair's targets
+      const std::vector<control::LsFrame>& lf = ls_frames[c];
+      if (!lf.empty()) {
+        const control::CharacterSetup& setup = sim->spec().characters[c];
+        const double d = setup.motion.duration();
+        double t = setup.start + sim->time();  // as control::Simulation samples the motion
+        if (setup.loop && d > 0) t = std::fmod(t, d);
+        t = std::clamp(t, 0.0, d);
+        const auto k = std::clamp<long>(std::lround(t * setup.motion.frame_rate), 0,
+                                        static_cast<long>(lf.size()) - 1);
+        if (!lf[k].targets.empty()) {
+          const auto world = anim::ForwardKinematics(setup.motion.skeleton, simulated);
+          for (const anim::IkTarget& target : lf[k].targets) {
+            recorded[c].ls_simulated_error_max =
+                std::max(recorded[c].ls_simulated_error_max,
+                         (world[target.joint].translation - target.position_w).norm());
+          }
+        }
+      }
     }
     csv += "\n";
 #ifdef TANDEM_WITH_SERVER
@@ -168,7 +221,13 @@ int RunScene(const RunArgs& args) {
     if (auto st = io::WriteGlb(r.simulated, out / (name + ".glb")); !st) {
       return Fail(st.error().message());
     }
+    nlohmann::json ls = nullptr;
+    if (!ls_frames[c].empty()) {
+      ls = LsSummary(sim->spec().characters[c], ls_frames[c]);
+      ls["simulated_constraint_error_max_m"] = r.ls_simulated_error_max;
+    }
     characters.push_back({{"name", name},
+                          {"ls", ls},
                           {"tracking_error_mean_m", r.steps ? r.error_sum / r.steps : 0.0},
                           {"tracking_error_max_m", r.error_max},
                           {"fell", sim->metrics(c).has_fallen},

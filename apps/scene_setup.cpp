@@ -1,9 +1,17 @@
 #include "scene_setup.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "character.h"
+#include "tandem/anim/kinematics.h"
+#include "tandem/anim/retarget.h"
+#include "tandem/anim/sampling.h"
+#include "tandem/io/bvh.h"
+#include "tandem/io/clip_sets.h"
 
 namespace tandem::apps {
 namespace {
@@ -53,6 +61,150 @@ control::KdParams KdFromScene(const io::SceneKd& s, const anim::BodyModel& body)
   return kd;
 }
 
+// [rad] Where a pose's hips face: a quarter turn from the left-hip -> right-hip line.
+double FacingYaw(const anim::BodyModel& body, std::span<const Transform> world) {
+  const Vec3 left = world[body.body(anim::Segment::kThighLeft).joint].translation -
+                    world[body.body(anim::Segment::kThighRight).joint].translation;
+  const Vec3 forward = Vec3(left.x(), left.y(), 0).cross(Vec3::UnitZ());
+  return std::atan2(forward.y(), forward.x());
+}
+
+// Moves every frame of a motion by a world transform (joint 0 is in the world frame).
+void MoveMotion(anim::Motion& motion, const Transform& move) {
+  auto t = motion.translation_frames();
+  auto r = motion.rotation_frames();
+  for (int f = 0; f < motion.num_frames; ++f) {
+    const Transform moved = move * Transform{r(f, 0), t(f, 0)};
+    t(f, 0) = moved.translation;
+    r(f, 0) = moved.rotation.normalized();
+  }
+}
+
+// [character.ls]: the example retargeted onto the character, placed in the world, with its
+// constraints on the example's clock. `path` is "character[i].ls" for errors.
+Result<control::LsPolicySpec> BuildLs(const io::SceneLs& ls, const control::CharacterSetup& setup,
+                                      const std::string& path) {
+  const std::string what = "cannot set up the LS policy";
+  // the example: an action of an ACTIONS.toml, or a clip
+  std::filesystem::path clip;
+  std::optional<double> start = ls.start, end = ls.end;
+  std::vector<io::ExampleConstraint> constraints;
+  std::string source = path;
+  if (ls.actions) {
+    auto set = io::ReadActionSet(*ls.actions);
+    if (!set) return set.error();
+    const io::ClipSegmentSpec* action = nullptr;
+    for (const io::ClipSegmentSpec& a : *set) {
+      if (ls.action.empty() || a.label == ls.action) {
+        action = &a;
+        break;
+      }
+    }
+    if (!action) {
+      return Error{what, path + ".action",
+                   fmt::format("no action '{}' in {}", ls.action, ls.actions->string())};
+    }
+    clip = action->clip;
+    start = action->start;
+    end = action->end;
+    constraints = action->constraints;
+    source = action->where;
+  } else {
+    clip = *ls.example;
+  }
+  constraints.insert(constraints.end(), ls.constraints.begin(), ls.constraints.end());
+  auto bvh = io::ReadBvh(clip);
+  if (!bvh) return bvh.error();
+  const anim::Motion& capture = bvh->motion;
+  // the part: start/end, else the whole clip after a pasted-on T-pose
+  const double part_start =
+      start.value_or(anim::LeadingPoseFrames(capture) / capture.frame_rate);
+  const double part_end = end.value_or(capture.duration());
+  if (!(part_start < capture.duration()) || !(part_end > part_start)) {
+    return Error{what, source,
+                 fmt::format("the example part {}..{} s is not inside {} ({:.2f} s long)",
+                             part_start, part_end, clip.string(), capture.duration())};
+  }
+  const anim::Motion part = anim::ExtractRange(capture, part_start, part_end);
+  auto source_body = anim::BuildBodyModel(capture);
+  if (!source_body) {
+    Error e = source_body.error();
+    e.where = clip.string();
+    return e;
+  }
+  control::LsPolicySpec spec;
+  spec.body = setup.body;
+  spec.skeleton = setup.motion.skeleton;
+  spec.reference = setup.motion.frame(0);
+  spec.example =
+      anim::RetargetMotion(part, *source_body, spec.skeleton, spec.body, spec.reference);
+  spec.loop = ls.loop;
+  spec.effectors = ls.effectors;
+  spec.halflife = ls.halflife;
+  spec.root_from_example = ls.root == "example";
+  spec.ik.max_iterations = ls.repair_iterations;
+  if (ls.performer_constrained) {
+    std::vector<std::uint8_t> forced(ls.effectors.size(), 0);
+    for (std::size_t e = 0; e < ls.effectors.size(); ++e) {
+      forced[e] = std::find(ls.performer_constrained->begin(), ls.performer_constrained->end(),
+                            ls.effectors[e]) != ls.performer_constrained->end();
+    }
+    spec.performer_constrained = std::move(forced);
+  }
+  // constraints on the example's clock (0 at the part's start)
+  const double length = part_end - part_start;
+  for (const io::ExampleConstraint& c : constraints) {
+    if (std::find(ls.effectors.begin(), ls.effectors.end(), c.effector) == ls.effectors.end()) {
+      return Error{what, c.where,
+                   fmt::format("the constraint's effector {} is not in {}.effectors",
+                               anim::SegmentName(c.effector), path)};
+    }
+    control::LsConstraint lc{.effector = c.effector, .start = 0, .end = length,
+                             .target_w = c.target_w};
+    if (c.phase_begin) {
+      lc.start = *c.phase_begin * length;
+      lc.end = *c.phase_end * length;
+    } else {
+      if (c.start) lc.start = *c.start - part_start;
+      if (c.end) lc.end = *c.end - part_start;
+    }
+    if (lc.start < -1e-9 || lc.end > length + 1e-9 || !(lc.end > lc.start)) {
+      return Error{what, c.where,
+                   fmt::format("the constraint's time range is not inside the example part "
+                               "{}..{} s",
+                               part_start, part_end)};
+    }
+    lc.start = std::max(lc.start, 0.0);
+    lc.end = std::min(lc.end, length);
+    spec.constraints.push_back(lc);
+  }
+  // placement: the example faces where the performer faces at its first frame, then either its
+  // first world-point constraint's effector is on that point when the constraint begins, or it
+  // stands on the floor under the performer
+  const auto performer_w = anim::ForwardKinematics(spec.skeleton, spec.reference);
+  auto example_w = anim::ForwardKinematics(spec.skeleton, spec.example.frame(0));
+  const Vec3 pivot = example_w[spec.body.bodies[0].joint].translation;
+  const double turn = FacingYaw(spec.body, performer_w) - FacingYaw(spec.body, example_w);
+  const Quat yaw(Eigen::AngleAxisd(turn, Vec3::UnitZ()));
+  MoveMotion(spec.example, Transform{yaw, pivot - yaw * pivot});
+  const auto anchor = std::find_if(spec.constraints.begin(), spec.constraints.end(),
+                                   [](const control::LsConstraint& c) { return c.target_w; });
+  if (anchor != spec.constraints.end()) {
+    const int joint = spec.body.body(anchor->effector).joint;
+    const auto at_w =
+        anim::ForwardKinematics(spec.skeleton, anim::SampleMotion(spec.example, anchor->start));
+    MoveMotion(spec.example,
+               Transform{Quat::Identity(), *anchor->target_w - at_w[joint].translation});
+  } else {
+    example_w = anim::ForwardKinematics(spec.skeleton, spec.example.frame(0));
+    const Vec3 shift = performer_w[spec.body.bodies[0].joint].translation -
+                       example_w[spec.body.bodies[0].joint].translation;
+    const double floor = anim::EstimateFloorHeight(spec.body, spec.example);
+    MoveMotion(spec.example, Transform{Quat::Identity(), Vec3(shift.x(), shift.y(), -floor)});
+  }
+  return spec;
+}
+
 }  // namespace
 
 Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
@@ -81,6 +233,17 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
     // and the offset (control::PlaceMotion)
     out.placements.push_back(Transform{Quat(Eigen::AngleAxisd(c.yaw, Vec3::UnitZ())), c.offset} *
                              Transform{Quat::Identity(), Vec3(0, 0, -loaded->floor_height)});
+    // an LS policy: the character's target becomes the composed and repaired motion
+    out.ls_frames.emplace_back();
+    if (c.ls) {
+      const std::string path = fmt::format("character[{}].ls", spec.characters.size());
+      auto ls = BuildLs(*c.ls, setup, path);
+      if (!ls) return ls.error();
+      auto policy = control::LsPolicy::Create(*ls);
+      if (!policy) return policy.error();
+      setup.motion = control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back());
+      setup.ls = std::move(*ls);
+    }
     spec.characters.push_back(std::move(setup));
   }
   // objects and their launches; aimed ones are resolved by the simulation when due

@@ -14,6 +14,9 @@ struct SceneSimulation {
   control::SimulationSpec spec;
   std::vector<double> file_scales;    // (ncharacters) [m per BVH unit] of each capture
   std::vector<Transform> placements;  // (ncharacters) capture frame -> world (floor, yaw, offset)
+  // (ncharacters) per frame of each LS character's motion, what its policy did (empty for
+  // characters without [character.ls])
+  std::vector<std::vector<control::LsFrame>> ls_frames;
 };
 
 Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene);

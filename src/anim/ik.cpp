@@ -12,15 +12,18 @@ namespace tandem::anim {
 
 bool IkOptions::Validate() const {
   return chain_length >= 1 && max_iterations >= 1 && tolerance > 0 && damping > 0 && pull >= 0 &&
-         pull <= 1 && max_deviation > 0 && max_deviation <= kPi;
+         pull <= 1 && max_deviation > 0 && max_deviation <= kPi && max_pull_step > 0;
 }
 
 IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const IkTarget> targets,
-                 const IkOptions& options) {
+                 const IkOptions& options, const Pose* initial) {
   TANDEM_ASSERT(options.Validate(), "invalid IkOptions");
   const int n = skeleton.num_joints();
   TANDEM_ASSERT(q_hat.num_joints() == n, "q_hat is a pose of the skeleton");
-  IkResult result{q_hat, 0.0, 0};
+  TANDEM_ASSERT(options.limits.empty() || static_cast<int>(options.limits.size()) == n,
+                "limits are empty or one per joint");
+  TANDEM_ASSERT(!initial || initial->num_joints() == n, "the initial pose is of the skeleton");
+  IkResult result{initial ? *initial : q_hat, 0.0, 0};
   if (targets.empty()) return result;
 
   // the joints that may turn: chain_length ancestors of each target's joint (not the joint
@@ -29,8 +32,10 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
   std::vector<int> moving;
   for (const IkTarget& t : targets) {
     TANDEM_ASSERT(t.joint >= 0 && t.joint < n, "target joint in range");
+    TANDEM_ASSERT(t.chain_length >= 0, "chain_length >= 0");
+    const int chain = t.chain_length > 0 ? t.chain_length : options.chain_length;
     int a = skeleton.parents[t.joint];
-    for (int k = 0; k < options.chain_length && a >= 0; ++k, a = skeleton.parents[a]) {
+    for (int k = 0; k < chain && a >= 0; ++k, a = skeleton.parents[a]) {
       if (column[a] < 0) {
         column[a] = static_cast<int>(moving.size());
         moving.push_back(a);
@@ -93,7 +98,13 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
     gram_null.diagonal().array() += 1e-6 * lambda2;
     const Eigen::VectorXd back =
         deviation - jacobian.transpose() * gram_null.ldlt().solve(jacobian * deviation);
-    const Eigen::VectorXd step = task - options.pull * back;
+    Eigen::VectorXd pull_step = options.pull * back;
+    // large deviations: the projection is first order, so a big pull step leaves the targets
+    for (int c = 0; c < m; ++c) {
+      const double norm = pull_step.segment<3>(3 * c).norm();
+      if (norm > options.max_pull_step) pull_step.segment<3>(3 * c) *= options.max_pull_step / norm;
+    }
+    const Eigen::VectorXd step = task - pull_step;
     // apply: a world-frame turn at joint j is a local turn conjugated by the parent's rotation
     for (int c = 0; c < m; ++c) {
       const int j = moving[c];
@@ -105,6 +116,14 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
       const double angle = QuatAngularDistance(local, q_hat.rotations[j]);
       if (angle > options.max_deviation) {
         local = q_hat.rotations[j].slerp(options.max_deviation / angle, local).normalized();
+      }
+      if (!options.limits.empty()) {
+        const IkJointLimit& limit = options.limits[j];
+        const double from_reference = QuatAngularDistance(local, limit.reference_l);
+        if (from_reference > limit.max_angle) {
+          local =
+              limit.reference_l.slerp(limit.max_angle / from_reference, local).normalized();
+        }
       }
       pose.rotations[j] = local;
     }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <set>
 
+#include "internal/example_constraints_toml.h"
 #include "tandem/io/file.h"
 
 namespace tandem::io {
@@ -35,14 +36,16 @@ Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array, const
     spec.where =
         fmt::format("{}:{}:{}", name, table->source().begin.line, table->source().begin.column);
     if (label_key.empty()) spec.label = "none";
+    const std::string_view constraint_hint = key == "action" ? ", constraint" : "";
     for (const auto& [k, v] : *table) {
       const std::string_view ks = k.str();
-      if ((label_key.empty() || ks != label_key) && ks != "clip" && ks != "start" && ks != "end") {
-        return at(k.source(),
-                  label_key.empty()
-                      ? fmt::format("unknown key '{}' in {} (known: clip, start, end)", ks, path)
-                      : fmt::format("unknown key '{}' in {} (known: {}, clip, start, end)", ks,
-                                    path, label_key));
+      const bool constraint = key == "action" && ks == "constraint";
+      if ((label_key.empty() || ks != label_key) && ks != "clip" && ks != "start" && ks != "end" &&
+          !constraint) {
+        const std::string known = label_key.empty() ? std::string("clip, start, end")
+                                                    : fmt::format("{}, clip, start, end{}", label_key,
+                                                                  constraint_hint);
+        return at(k.source(), fmt::format("unknown key '{}' in {} (known: {})", ks, path, known));
       }
     }
     std::vector<std::string_view> text_keys = {"clip"};
@@ -91,6 +94,11 @@ Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array, const
     if (spec.start && spec.end && !(*spec.end > *spec.start)) {
       return at(table->get("end")->source(), fmt::format("{}.end ({} s) must be after start ({} s)",
                                                          path, *spec.end, *spec.start));
+    }
+    if (const toml::node* node = table->get("constraint")) {
+      auto constraints = internal::ReadExampleConstraints(*node, path + ".constraint", what, name);
+      if (!constraints) return constraints.error();
+      spec.constraints = std::move(*constraints);
     }
     out.push_back(std::move(spec));
   }

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "tandem/anim/body_model.h"
+#include "internal/example_constraints_toml.h"
 #include "tandem/io/file.h"
 
 namespace tandem::io {
@@ -28,7 +29,12 @@ constexpr std::string_view kSceneKeys[] = {"duration",    "timestep",  "gravity"
                                            "output_rate", "character", "object"};
 constexpr std::string_view kCharacterKeys[] = {"name",   "motion",     "start", "loop",
                                                "offset", "yaw",        "mass",  "mapping",
-                                               "scale",  "controller", "kd"};
+                                               "scale",  "controller", "kd",
+                                               "ls"};
+constexpr std::string_view kLsKeys[] = {
+    "actions",   "action",    "example", "start", "end",  "loop", "halflife", "effectors",
+    "performer_constrained", "root", "repair_iterations", "constraint"};
+constexpr std::string_view kLsRoots[] = {"example", "performer"};
 // clang-format off
 constexpr std::string_view kKdKeys[] = {
     "y", "alpha", "y_overrides", "airborne", "kp", "dp", "max_force", "saturation_s",
@@ -147,6 +153,8 @@ std::string SegmentNames() {
 class Locator {
  public:
   explicit Locator(std::string file) : file_(std::move(file)) {}
+
+  const std::string& file() const { return file_; }
 
   Error At(const toml::source_region& where, std::string why) const {
     return MakeFileError(std::string(kWhat), file_, static_cast<int>(where.begin.line),
@@ -408,6 +416,99 @@ Status ReadKd(const Locator& locator, const toml::table& table, std::string path
   return {};
 }
 
+// A list of effector names: hand_l, hand_r, foot_l, foot_r, head.
+Status ReadEffectors(const TableReader& t, std::string_view key, std::vector<anim::Segment>* out) {
+  const toml::node* node = t.Find(key);
+  if (!node) return {};
+  const toml::array* array = node->as_array();
+  if (!array) {
+    return t.At(*node, fmt::format("{} must be an array of effector names, got {}", t.PathOf(key),
+                                   TypeName(*node)));
+  }
+  out->clear();
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    const toml::node& e = *array->get(i);
+    const auto seg = e.is_string() ? anim::SegmentFromName(**e.as_string()) : std::nullopt;
+    const bool ok = seg && (*seg == anim::Segment::kHead || *seg == anim::Segment::kHandLeft ||
+                            *seg == anim::Segment::kHandRight || *seg == anim::Segment::kFootLeft ||
+                            *seg == anim::Segment::kFootRight);
+    if (!ok) {
+      return t.At(e, fmt::format("{}[{}] must be one of hand_l, hand_r, foot_l, foot_r, head",
+                                 t.PathOf(key), i));
+    }
+    if (std::find(out->begin(), out->end(), *seg) != out->end()) {
+      return t.At(e, fmt::format("{}[{}] '{}' is listed twice", t.PathOf(key), i,
+                                 anim::SegmentName(*seg)));
+    }
+    out->push_back(*seg);
+  }
+  return {};
+}
+
+Status ReadLs(const Locator& locator, const toml::table& table, std::string path,
+              const std::filesystem::path& scene_file, SceneLs* ls) {
+  const TableReader t(locator, table, std::move(path));
+  if (Status s = t.CheckKeys(kLsKeys); !s) return s;
+  if (t.Has("actions") == t.Has("example")) {
+    return t.AtTable(fmt::format("{} needs the example: actions (an ACTIONS.toml, with action) or "
+                                 "example (a BVH), one of them",
+                                 t.path()));
+  }
+  std::string text;
+  if (t.Has("actions")) {
+    if (Status s = t.Text("actions", &text); !s) return s;
+    ls->actions = Resolve(scene_file, text);
+    if (Status s = t.Text("action", &ls->action); !s) return s;
+    for (const char* key : {"start", "end"}) {
+      if (t.Has(key)) {
+        return t.At(*t.Find(key), fmt::format("{} is the action's business with actions: set it "
+                                              "in the [[action]] table",
+                                              t.PathOf(key)));
+      }
+    }
+  } else {
+    if (t.Has("action")) {
+      return t.At(*t.Find("action"), fmt::format("{} needs actions (an ACTIONS.toml)",
+                                                 t.PathOf("action")));
+    }
+    if (Status s = t.Text("example", &text); !s) return s;
+    ls->example = Resolve(scene_file, text);
+    if (Status s = t.Number("start", kNonNegative, &ls->start); !s) return s;
+    if (Status s = t.Number("end", kNonNegative, &ls->end); !s) return s;
+    if (ls->start && ls->end && !(*ls->end > *ls->start)) {
+      return t.At(*t.Find("end"), fmt::format("{} ({} s) must be after start ({} s)",
+                                              t.PathOf("end"), *ls->end, *ls->start));
+    }
+  }
+  if (Status s = t.Boolean("loop", &ls->loop); !s) return s;
+  if (Status s = t.Number("halflife", kNonNegative, &ls->halflife); !s) return s;
+  if (Status s = ReadEffectors(t, "effectors", &ls->effectors); !s) return s;
+  if (ls->effectors.empty()) {
+    return t.At(*t.Find("effectors"), fmt::format("{} must name at least one effector",
+                                                  t.PathOf("effectors")));
+  }
+  if (t.Has("performer_constrained")) {
+    std::vector<anim::Segment> forced;
+    if (Status s = ReadEffectors(t, "performer_constrained", &forced); !s) return s;
+    ls->performer_constrained = std::move(forced);
+  }
+  if (Status s = t.Choice("root", kLsRoots, &ls->root); !s) return s;
+  double iterations = ls->repair_iterations;
+  if (Status s = t.Number("repair_iterations", Range{1, 10000}, &iterations); !s) return s;
+  if (iterations != std::floor(iterations)) {
+    return t.At(*t.Find("repair_iterations"),
+                fmt::format("{} must be a whole number", t.PathOf("repair_iterations")));
+  }
+  ls->repair_iterations = static_cast<int>(iterations);
+  if (const toml::node* node = t.Find("constraint")) {
+    auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"),
+                                                        std::string(kWhat), locator.file());
+    if (!constraints) return constraints.error();
+    ls->constraints = std::move(*constraints);
+  }
+  return {};
+}
+
 Status ReadCharacter(const Locator& locator, const toml::table& table, std::string path,
                      const std::filesystem::path& scene_file, const std::vector<std::string>& taken,
                      SceneCharacter* c) {
@@ -441,6 +542,12 @@ Status ReadCharacter(const Locator& locator, const toml::table& table, std::stri
   if (!kd) return kd.error();
   if (*kd) {
     if (Status s = ReadKd(locator, **kd, t.PathOf("kd"), &c->kd); !s) return s;
+  }
+  auto ls = t.Table("ls");
+  if (!ls) return ls.error();
+  if (*ls) {
+    c->ls.emplace();
+    if (Status s = ReadLs(locator, **ls, t.PathOf("ls"), scene_file, &*c->ls); !s) return s;
   }
   return {};
 }

@@ -11,7 +11,8 @@
 // 2005, section 3), and d the joints' deviation from q^ (rotation vectors), removed inside J's
 // null space so that staying close to q^ does not fight the targets. After each step a joint
 // turned further than max_deviation from its q^ rotation is slerped back to that limit. Root
-// translation and the joints outside the chains are untouched.
+// translation and the joints outside the chains are untouched. With `limits`, a joint is then
+// also slerped back into its anatomical range (the body model's, control/ls_policy.h).
 #pragma once
 
 #include <span>
@@ -26,6 +27,13 @@ namespace tandem::anim {
 struct IkTarget {
   int joint = -1;
   Vec3 position_w = Vec3::Zero();
+  int chain_length = 0;  // >= 0: joints above `joint` that may turn for it; 0: the options'
+};
+
+// A joint's anatomical range: its local rotation stays within max_angle of reference_l.
+struct IkJointLimit {
+  Quat reference_l = Quat::Identity();  // e.g. the body model's reference (standing) rotation
+  double max_angle = kPi;               // [rad] (0, pi]; pi: unlimited
 };
 
 struct IkOptions {
@@ -36,6 +44,9 @@ struct IkOptions {
   double pull = 0.5;           // [0, 1]: share of the deviation from q^ undone per iteration
                                // in the null space (0: plain DLS)
   double max_deviation = kPi;  // [rad] (0, pi]: largest turn of a joint away from q^
+  double max_pull_step = kPi;  // [rad] > 0: largest turn of a joint toward q^ per iteration
+  // empty, or (njoints): each moving joint is also kept within its range after every step
+  std::span<const IkJointLimit> limits = {};
 
   [[nodiscard]] bool Validate() const;
 };
@@ -47,7 +58,10 @@ struct IkResult {
 };
 
 // Repairs q_hat (a pose of `skeleton`) to meet the targets. Targets' joints must be in range.
+// The iterations start from `initial` when given (a pose of the same skeleton near the answer:
+// DLS is local, and an arm hanging down has to turn through a singular pose to reach straight
+// up); the pull and max_deviation still measure from q_hat.
 IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const IkTarget> targets,
-                 const IkOptions& options = {});
+                 const IkOptions& options = {}, const Pose* initial = nullptr);
 
 }  // namespace tandem::anim

@@ -17,6 +17,7 @@
 #include "tandem/anim/body_model.h"
 #include "tandem/anim/motion.h"
 #include "tandem/control/kd_controller.h"
+#include "tandem/control/ls_policy.h"
 #include "tandem/core/error.h"
 #include "tandem/physics/world.h"
 
@@ -33,6 +34,9 @@ struct CharacterSetup {
   ControllerKind controller = ControllerKind::kKd;
   KdParams kd;
   double joint_damping = 1.0;  // [N m s/rad] passive damping in the model
+  // an LS policy: `motion` is then already the composed and repaired motion; a live server
+  // runs the policy on each performer frame (server/live_world.h)
+  std::optional<LsPolicySpec> ls;
 };
 
 // A launch aimed at a character's body, resolved when it is due.

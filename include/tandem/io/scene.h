@@ -15,6 +15,7 @@
 
 #include "tandem/core/error.h"
 #include "tandem/core/math.h"
+#include "tandem/io/example_constraints.h"
 
 namespace tandem::io {
 
@@ -50,6 +51,29 @@ struct SceneKd {
   std::optional<double> hit_recovery_time;  // [s] > 0, back to full gains
 };
 
+// An LS policy (docs/ls-control.md): the character's motion (a capture or a live performer) is
+// the literal pose q_rt, the example clip the symbolic pose q_exp; the LS rule picks x per joint
+// from the effectors' constraint states, and pose repair meets the example's constraints.
+struct SceneLs {
+  // the example: an [[action]] of an ACTIONS.toml (its clip, start, end and constraints), or a
+  // clip given directly
+  std::optional<std::filesystem::path> actions;  // ACTIONS.toml, resolved
+  std::string action;                            // its name; empty: the first action
+  std::optional<std::filesystem::path> example;  // BVH, resolved (instead of actions)
+  std::optional<double> start;                   // [s] example part, clip time (example only)
+  std::optional<double> end;                     // [s]
+  std::vector<ExampleConstraint> constraints;    // added to the action's own
+  bool loop = true;         // the example part repeats; else it holds its last pose
+  double halflife = 0.15;   // [s] >= 0, smoothing of x (SmoothLsWeights)
+  std::vector<anim::Segment> effectors = {anim::Segment::kHead, anim::Segment::kHandLeft,
+                                          anim::Segment::kHandRight, anim::Segment::kFootLeft,
+                                          anim::Segment::kFootRight};
+  // effectors taken as constrained for the performer; unset: detected (floor contact)
+  std::optional<std::vector<anim::Segment>> performer_constrained;
+  std::string root = "example";  // "example" | "performer": whose root translation q^ keeps
+  int repair_iterations = 60;    // >= 1, IK iterations per frame
+};
+
 struct SceneCharacter {
   std::string name;              // unique; the first is the scene's main character
   std::filesystem::path motion;  // BVH, resolved against the scene file's folder
@@ -62,6 +86,7 @@ struct SceneCharacter {
   std::optional<double> scale;                   // [m per BVH unit], unset: detect
   SceneController controller = SceneController::kKd;
   SceneKd kd;
+  std::optional<SceneLs> ls;  // [character.ls]
 };
 
 // A launch at `time`: either absolute (`position`, `velocity`) or aimed at a character's body

@@ -1,0 +1,115 @@
+// An LS policy (paper 1, section 3): per frame, the live pose q_rt of a performer and the example
+// pose q_exp become q^ = f(x) (ls_compositor.h), which pose repair then corrects to meet the
+// example's stored constraints (a hand on a bar) and the body's joint ranges.
+//
+// One Apply per performer frame:
+//   1. the performer's constraint states: each effector in floor contact (anim/contacts.h:
+//      height above z = 0 and speed, with hysteresis), or as given;
+//   2. the character's: an effector is constrained while one of the example's constraints on it
+//      holds at the example's current time;
+//   3. x = LsWeights(...) (1 on the branches of S_c^u ∩ S_f^vc), smoothed by a halflife;
+//   4. q^ = ComposeLsPose(q_rt, q_exp, x), the root's translation the example's or q_rt's;
+//   5. repair: SolveIk to the active constraints' targets (a world point, or where the example's
+//      own effector is) over each effector's limb, within the body model's joint ranges.
+//
+// The example must already be on the character's skeleton and placed in the world
+// (anim/retarget.h; apps/scene_setup.cpp does both for scene files).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "tandem/anim/body_model.h"
+#include "tandem/anim/contacts.h"
+#include "tandem/anim/ik.h"
+#include "tandem/anim/motion.h"
+#include "tandem/core/error.h"
+
+namespace tandem::control {
+
+// One of the example's stored constraints, on the example's own clock.
+struct LsConstraint {
+  anim::Segment effector = anim::Segment::kHandLeft;  // one of LsPolicySpec::effectors
+  double start = 0;                                   // [s] example time, >= 0
+  double end = 0;                                     // [s] >= start
+  std::optional<Vec3> target_w;  // [m] world point; unset: the example's effector position
+};
+
+struct LsPolicySpec {
+  anim::BodyModel body;    // the character's (its skeleton is the example's and q_rt's)
+  anim::Skeleton skeleton;  // the character's
+  anim::Pose reference;     // the pose `body` was built from: the zero of the joint ranges
+  anim::Motion example;    // q_exp over time: starts at 0 s, placed in the world
+  bool loop = true;        // the example repeats (else holds its last frame)
+  std::vector<anim::Segment> effectors = {anim::Segment::kHead, anim::Segment::kHandLeft,
+                                          anim::Segment::kHandRight, anim::Segment::kFootLeft,
+                                          anim::Segment::kFootRight};
+  std::vector<LsConstraint> constraints;
+  // per effector, constrained for the performer; unset: detected from floor contact
+  std::optional<std::vector<std::uint8_t>> performer_constrained;
+  anim::ContactThresholds contacts;
+  double halflife = 0.15;        // [s] >= 0, of x's changes
+  bool root_from_example = true;  // q^'s root translation: the example's (else q_rt's)
+  anim::IkOptions ik{.max_iterations = 60, .tolerance = 1e-4, .pull = 0.0, .max_pull_step = 0.02};
+  // repair keeps each joint within its body's range of the reference pose (anim::TraitsOf), or
+  // within as far as the example itself turns it there, if further (a hang lifts the arms
+  // beyond the shoulder range the body model gives for standing)
+  bool joint_limits = true;
+};
+
+// What the last Apply did.
+struct LsFrame {
+  double example_time = 0;                    // [s] of q_exp
+  std::vector<std::uint8_t> performer;        // (neffectors) constrained for the performer
+  std::vector<std::uint8_t> character;        // (neffectors) constrained for the character
+  std::vector<double> x;                      // (njoints) smoothed weights used
+  std::vector<anim::IkTarget> targets;        // active constraints' targets
+  std::vector<anim::Segment> target_effectors;  // (ntargets) which effector each is
+  double error_before = 0;                    // [m] largest target distance in q^
+  double error_after = 0;                     // [m] after repair
+  int iterations = 0;                         // IK iterations used
+};
+
+class LsPolicy {
+ public:
+  // Fails, naming what, when an effector or a constraint's effector is not on the body or a
+  // constraint's effector is not one of `effectors`.
+  static Result<LsPolicy> Create(LsPolicySpec spec);
+
+  // The composed and repaired pose for a performer pose q_rt (of the character's skeleton, in
+  // the world) at time t [s] (the example's clock), dt [s] after the previous call.
+  anim::Pose Apply(const anim::Pose& q_rt, double t, double dt);
+  // Forgets the contact states, x and the previous frame (a new performer).
+  void Reset();
+
+  const LsPolicySpec& spec() const { return spec_; }
+  const LsFrame& last() const { return last_; }
+  std::span<const int> effector_joints() const { return joints_; }
+
+ private:
+  explicit LsPolicy(LsPolicySpec spec) : spec_(std::move(spec)) {}
+  double ExampleTime(double t) const;
+
+  LsPolicySpec spec_;
+  std::vector<int> joints_;  // (neffectors) skeleton joint of each effector
+  std::vector<int> chains_;  // (neffectors) IK chain length of each effector's limb
+  std::vector<double> ranges_;             // (njoints) [rad] body model ranges, or empty
+  std::vector<anim::IkJointLimit> limits_;  // (njoints) this frame's, or empty
+  // state
+  bool started_ = false;
+  std::vector<std::uint8_t> contact_;  // (neffectors) detector state
+  std::vector<Vec3> previous_w_;       // (neffectors) effector positions last frame
+  std::vector<double> x_;              // (njoints)
+  LsFrame last_;
+  // scratch
+  std::vector<Transform> world_;
+  anim::Pose start_;
+};
+
+// A whole motion through a policy: frame f of `performer` at f / frame_rate. `frames` receives
+// each frame's LsFrame when not null.
+anim::Motion ApplyLsPolicy(LsPolicy& policy, const anim::Motion& performer,
+                           std::vector<LsFrame>* frames = nullptr);
+
+}  // namespace tandem::control

@@ -1,0 +1,244 @@
+#include "tandem/control/ls_policy.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tandem/anim/kinematics.h"
+#include "tandem/anim/sampling.h"
+#include "tandem/control/ls_compositor.h"
+#include "tandem/core/assert.h"
+
+namespace tandem::control {
+namespace {
+
+constexpr std::string_view kWhat = "cannot set up the LS policy";
+
+// The limb an effector's repair may turn: a hand's up to the shoulder, a foot's up to the hip,
+// the head's neck.
+anim::Segment LimbRoot(anim::Segment effector) {
+  using anim::Segment;
+  switch (effector) {
+    case Segment::kHandLeft:
+      return Segment::kUpperArmLeft;
+    case Segment::kHandRight:
+      return Segment::kUpperArmRight;
+    case Segment::kFootLeft:
+      return Segment::kThighLeft;
+    case Segment::kFootRight:
+      return Segment::kThighRight;
+    default:
+      return Segment::kHead;
+  }
+}
+
+}  // namespace
+
+Result<LsPolicy> LsPolicy::Create(LsPolicySpec spec) {
+  const int n = spec.skeleton.num_joints();
+  if (spec.example.num_frames < 1 || spec.example.num_joints() != n) {
+    return Error{std::string(kWhat), "example",
+                 fmt::format("the example must be a non-empty motion of the character's skeleton "
+                             "({} joints), got {} joints, {} frames",
+                             n, spec.example.num_joints(), spec.example.num_frames)};
+  }
+  if (spec.reference.num_joints() != n) {
+    return Error{std::string(kWhat), "reference", "not a pose of the character's skeleton"};
+  }
+  if (spec.effectors.empty()) return Error{std::string(kWhat), "effectors", "none given"};
+  if (spec.performer_constrained && spec.performer_constrained->size() != spec.effectors.size()) {
+    return Error{std::string(kWhat), "performer_constrained", "one state per effector"};
+  }
+  if (!spec.ik.Validate() || !spec.contacts.Validate() || !(spec.halflife >= 0)) {
+    return Error{std::string(kWhat), "options", "invalid IK, contact or halflife settings"};
+  }
+  for (const LsConstraint& c : spec.constraints) {
+    if (std::find(spec.effectors.begin(), spec.effectors.end(), c.effector) ==
+        spec.effectors.end()) {
+      return Error{std::string(kWhat), "constraint",
+                   fmt::format("the constraint's effector {} is not one of the policy's effectors",
+                               anim::SegmentName(c.effector))};
+    }
+    if (!(c.end >= c.start)) {
+      return Error{std::string(kWhat), "constraint", "end before start"};
+    }
+  }
+  LsPolicy p(std::move(spec));
+  const anim::Skeleton& sk = p.spec_.skeleton;
+  const anim::BodyModel& body = p.spec_.body;
+  for (anim::Segment e : p.spec_.effectors) {
+    const int b = body.segment_to_body[static_cast<int>(e)];
+    const int joint = body.bodies[b].joint;
+    p.joints_.push_back(joint);
+    // chain: the joints from the effector's parent up to the limb root's joint (not a clavicle:
+    // merged into the thorax body, the simulated body could not follow its turn)
+    const int root = body.body(LimbRoot(e)).joint;
+    int length = 0;
+    int a = sk.parents[joint];
+    for (; a >= 0; a = sk.parents[a]) {
+      ++length;
+      if (a == root) break;
+    }
+    p.chains_.push_back(std::max(length, 1));
+  }
+  if (p.spec_.joint_limits) {
+    // each joint within its body's range of the reference pose (merged joints: the same range)
+    p.limits_.resize(n);
+    p.ranges_.assign(n, kPi);
+    for (int j = 0; j < n; ++j) {
+      p.limits_[j].reference_l = p.spec_.reference.rotations[j];
+      const int b = body.joint_to_body[j];
+      if (b <= 0 && j == body.bodies[0].joint) continue;  // the pelvis: free
+      if (b < 0) continue;
+      const anim::Body& bd = body.bodies[b];
+      const double range =
+          bd.kind == anim::BodyJointKind::kHinge ? std::max(bd.range, -bd.hinge_min) : bd.range;
+      if (range > 0) p.ranges_[j] = std::min(range, kPi);
+    }
+  }
+  p.Reset();
+  return p;
+}
+
+void LsPolicy::Reset() {
+  const std::size_t ne = spec_.effectors.size();
+  started_ = false;
+  contact_.assign(ne, 0);
+  previous_w_.assign(ne, Vec3::Zero());
+  x_.assign(spec_.skeleton.num_joints(), 0.0);
+  last_ = LsFrame{};
+}
+
+double LsPolicy::ExampleTime(double t) const {
+  const double d = spec_.example.duration();
+  if (d <= 0) return 0;
+  if (spec_.loop) {
+    const double m = std::fmod(t, d);
+    return m < 0 ? m + d : m;
+  }
+  return std::clamp(t, 0.0, d);
+}
+
+anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
+  const anim::Skeleton& sk = spec_.skeleton;
+  const anim::BodyModel& body = spec_.body;
+  TANDEM_ASSERT(q_rt.num_joints() == sk.num_joints(), "q_rt is a pose of the character");
+  const std::size_t ne = spec_.effectors.size();
+  LsFrame& f = last_;
+  f.example_time = ExampleTime(t);
+
+  // 1. the performer's constraint states: floor contact with hysteresis
+  world_.resize(sk.num_joints());
+  anim::ForwardKinematics(sk, q_rt.translations, q_rt.rotations, world_);
+  f.performer.resize(ne);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const Transform& frame = world_[joints_[e]];
+    const double height =
+        anim::LowestPoint(body.bodies[body.segment_to_body[static_cast<int>(spec_.effectors[e])]],
+                          frame);
+    const double speed = started_ && dt > 0
+                             ? (frame.translation - previous_w_[e]).norm() / dt
+                             : 0.0;  // the first frame: as if still
+    contact_[e] = anim::UpdateContact(spec_.contacts, contact_[e] != 0, height, speed);
+    previous_w_[e] = frame.translation;
+    f.performer[e] = spec_.performer_constrained ? (*spec_.performer_constrained)[e] : contact_[e];
+  }
+
+  // 2. the character's: the example's constraints that hold now
+  f.character.assign(ne, 0);
+  for (const LsConstraint& c : spec_.constraints) {
+    if (f.example_time < c.start || f.example_time > c.end) continue;
+    const auto it = std::find(spec_.effectors.begin(), spec_.effectors.end(), c.effector);
+    f.character[it - spec_.effectors.begin()] = 1;
+  }
+
+  // 3. x, smoothed (the first frame starts at its target: nothing to pop from)
+  const std::vector<double> target = LsWeights(sk, joints_, f.performer, f.character);
+  if (!started_) {
+    x_ = target;
+  } else {
+    SmoothLsWeights(x_, target, dt, spec_.halflife);
+  }
+  started_ = true;
+  f.x = x_;
+
+  // 4. q^ = f(x)
+  const anim::Pose q_exp = anim::SampleMotion(spec_.example, f.example_time);
+  anim::Pose q_hat = ComposeLsPose(q_rt, q_exp, x_);
+  if (spec_.root_from_example) q_hat.translations[0] = q_exp.translations[0];
+
+  // 5. repair toward the active constraints' targets
+  f.targets.clear();
+  f.target_effectors.clear();
+  std::vector<Transform> example_w;
+  for (const LsConstraint& c : spec_.constraints) {
+    if (f.example_time < c.start || f.example_time > c.end) continue;
+    const auto e = static_cast<std::size_t>(
+        std::find(spec_.effectors.begin(), spec_.effectors.end(), c.effector) -
+        spec_.effectors.begin());
+    Vec3 goal;
+    if (c.target_w) {
+      goal = *c.target_w;
+    } else {
+      if (example_w.empty()) example_w = anim::ForwardKinematics(sk, q_exp);
+      goal = example_w[joints_[e]].translation;
+    }
+    f.targets.push_back({joints_[e], goal, chains_[e]});
+    f.target_effectors.push_back(c.effector);
+  }
+  anim::IkOptions ik = spec_.ik;
+  for (std::size_t j = 0; j < limits_.size(); ++j) {
+    limits_[j].max_angle = std::max(
+        ranges_[j], QuatAngularDistance(q_exp.rotations[j], limits_[j].reference_l) + 1e-6);
+  }
+  ik.limits = limits_;
+  // start from the example's limbs where it holds a constraint: the example meets it (or nearly)
+  // and is a real pose of that limb, so the local solver need not find its way from q^'s
+  start_ = q_hat;
+  for (const anim::IkTarget& target : f.targets) {
+    for (int a = sk.parents[target.joint], k = 0; k < target.chain_length && a >= 0;
+         ++k, a = sk.parents[a]) {
+      start_.rotations[a] = q_exp.rotations[a];
+    }
+  }
+  anim::IkResult repaired = anim::SolveIk(sk, q_hat, f.targets, ik, &start_);
+  f.error_after = repaired.max_error;
+  if (getenv("LSDBG2")) {
+    for (const auto& tg : f.targets) {
+      for (int a = sk.parents[tg.joint], k = 0; k < tg.chain_length; ++k, a = sk.parents[a]) {
+        fprintf(stderr, "  j=%s ang=%.1f max=%.1f q_exp=%.1f\n", sk.names[a].c_str(),
+                QuatAngularDistance(repaired.pose.rotations[a], limits_[a].reference_l) * 57.3,
+                limits_[a].max_angle * 57.3,
+                QuatAngularDistance(q_exp.rotations[a], limits_[a].reference_l) * 57.3);
+      }
+    }
+  }
+  f.iterations = repaired.iterations;
+  f.error_before = 0;
+  if (!f.targets.empty()) {
+    anim::ForwardKinematics(sk, q_hat.translations, q_hat.rotations, world_);
+    for (const anim::IkTarget& target : f.targets) {
+      f.error_before =
+          std::max(f.error_before, (world_[target.joint].translation - target.position_w).norm());
+    }
+  }
+  return std::move(repaired.pose);
+}
+
+anim::Motion ApplyLsPolicy(LsPolicy& policy, const anim::Motion& performer,
+                           std::vector<LsFrame>* frames) {
+  anim::Motion out;
+  out.skeleton = performer.skeleton;
+  out.frame_rate = performer.frame_rate;
+  policy.Reset();
+  if (frames) frames->clear();
+  for (int i = 0; i < performer.num_frames; ++i) {
+    out.AppendFrame(policy.Apply(performer.frame(i), i / performer.frame_rate,
+                                 i > 0 ? 1.0 / performer.frame_rate : 0.0));
+    if (frames) frames->push_back(policy.last());
+  }
+  return out;
+}
+
+}  // namespace tandem::control
