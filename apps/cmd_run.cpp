@@ -52,7 +52,6 @@ nlohmann::json LsSummary(const control::CharacterSetup& setup,
   double before = 0, after = 0;
   long constrained = 0;
   for (const control::LsFrame& f : frames) {
-    if (getenv("LSDBG")) fprintf(stderr, "t_e=%.2f before=%.3f after=%.4f it=%d\n", f.example_time, f.error_before, f.error_after, f.iterations);
     if (f.targets.empty()) continue;
     ++constrained;
     before = std::max(before, f.error_before);

@@ -119,6 +119,15 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
       }
       if (!options.limits.empty()) {
         const IkJointLimit& limit = options.limits[j];
+        if (limit.hinge) {
+          // the twist about the axis (swing-twist decomposition), clamped to the hinge's range
+          const Quat relative = limit.reference_l.conjugate() * local;
+          double angle = 2.0 * std::atan2(relative.vec().dot(limit.hinge_axis), relative.w());
+          if (angle > kPi) angle -= 2 * kPi;
+          if (angle < -kPi) angle += 2 * kPi;
+          angle = std::clamp(angle, limit.hinge_min, limit.hinge_max);
+          local = (limit.reference_l * Quat(Eigen::AngleAxisd(angle, limit.hinge_axis))).normalized();
+        }
         const double from_reference = QuatAngularDistance(local, limit.reference_l);
         if (from_reference > limit.max_angle) {
           local =

@@ -95,6 +95,12 @@ Result<LsPolicy> LsPolicy::Create(LsPolicySpec spec) {
       const double range =
           bd.kind == anim::BodyJointKind::kHinge ? std::max(bd.range, -bd.hinge_min) : bd.range;
       if (range > 0) p.ranges_[j] = std::min(range, kPi);
+      if (bd.kind == anim::BodyJointKind::kHinge && bd.joint == j) {
+        p.limits_[j].hinge = true;
+        p.limits_[j].hinge_axis = bd.hinge_axis;
+        p.limits_[j].hinge_min = bd.hinge_min;
+        p.limits_[j].hinge_max = bd.range;
+      }
     }
   }
   p.Reset();
@@ -108,6 +114,12 @@ void LsPolicy::Reset() {
   previous_w_.assign(ne, Vec3::Zero());
   x_.assign(spec_.skeleton.num_joints(), 0.0);
   last_ = LsFrame{};
+}
+
+std::size_t LsPolicy::EffectorIndex(anim::Segment effector) const {
+  return static_cast<std::size_t>(
+      std::find(spec_.effectors.begin(), spec_.effectors.end(), effector) -
+      spec_.effectors.begin());
 }
 
 double LsPolicy::ExampleTime(double t) const {
@@ -167,6 +179,17 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
   const anim::Pose q_exp = anim::SampleMotion(spec_.example, f.example_time);
   anim::Pose q_hat = ComposeLsPose(q_rt, q_exp, x_);
   if (spec_.root_from_example) q_hat.translations[0] = q_exp.translations[0];
+  // between the pelvis and a constrained effector, the joints merged into a body (a clavicle in
+  // the thorax, extra spine segments) keep the body model's rotation: the simulated body is
+  // rigid there, so a shoulder moved by the performer's clavicle or spine would put the
+  // simulated hand off the bar by as much as it moved
+  for (const LsConstraint& c : spec_.constraints) {
+    if (f.example_time < c.start || f.example_time > c.end) continue;
+    for (int a = sk.parents[joints_[EffectorIndex(c.effector)]]; a >= 0; a = sk.parents[a]) {
+      const int b = body.joint_to_body[a];
+      if (b >= 0 && body.bodies[b].joint != a) q_hat.rotations[a] = spec_.reference.rotations[a];
+    }
+  }
 
   // 5. repair toward the active constraints' targets
   f.targets.clear();
@@ -203,18 +226,31 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
     }
   }
   anim::IkResult repaired = anim::SolveIk(sk, q_hat, f.targets, ik, &start_);
-  f.error_after = repaired.max_error;
-  if (getenv("LSDBG2")) {
-    for (const auto& tg : f.targets) {
-      for (int a = sk.parents[tg.joint], k = 0; k < tg.chain_length; ++k, a = sk.parents[a]) {
-        fprintf(stderr, "  j=%s ang=%.1f max=%.1f q_exp=%.1f\n", sk.names[a].c_str(),
-                QuatAngularDistance(repaired.pose.rotations[a], limits_[a].reference_l) * 57.3,
-                limits_[a].max_angle * 57.3,
-                QuatAngularDistance(q_exp.rotations[a], limits_[a].reference_l) * 57.3);
-      }
+  f.iterations = repaired.iterations;
+  // what the limbs cannot reach (the performer's shoulders are elsewhere than the example's)
+  // the whole body makes up by moving: a body hanging from a grip hangs where the grip is. The
+  // root moves by the targets' mean miss, then the limbs meet what is left.
+  if (spec_.root_follows_constraints && !f.targets.empty() &&
+      repaired.max_error > spec_.ik.tolerance) {
+    anim::ForwardKinematics(sk, repaired.pose.translations, repaired.pose.rotations, world_);
+    Vec3 miss = Vec3::Zero();
+    for (const anim::IkTarget& target : f.targets) {
+      miss += target.position_w - world_[target.joint].translation;
+    }
+    repaired.pose.translations[0] += miss / static_cast<double>(f.targets.size());
+    if (f.targets.size() > 1) {
+      const anim::Pose from = repaired.pose;
+      anim::Pose shifted_hat = q_hat;
+      shifted_hat.translations[0] = repaired.pose.translations[0];
+      repaired = anim::SolveIk(sk, shifted_hat, f.targets, ik, &from);
+      f.iterations += repaired.iterations;
+    } else {  // one target: the move meets it (up to rounding)
+      anim::ForwardKinematics(sk, repaired.pose.translations, repaired.pose.rotations, world_);
+      repaired.max_error =
+          (world_[f.targets[0].joint].translation - f.targets[0].position_w).norm();
     }
   }
-  f.iterations = repaired.iterations;
+  f.error_after = repaired.max_error;
   f.error_before = 0;
   if (!f.targets.empty()) {
     anim::ForwardKinematics(sk, q_hat.translations, q_hat.rotations, world_);

@@ -34,6 +34,12 @@ struct IkTarget {
 struct IkJointLimit {
   Quat reference_l = Quat::Identity();  // e.g. the body model's reference (standing) rotation
   double max_angle = kPi;               // [rad] (0, pi]; pi: unlimited
+  // a hinge (a simulated knee or elbow): only the turn about hinge_axis (joint frame, from
+  // reference_l) is kept, within [hinge_min, hinge_max], as the simulated joint can follow no other
+  bool hinge = false;
+  Vec3 hinge_axis = Vec3::UnitX();
+  double hinge_min = -kPi;  // [rad]
+  double hinge_max = kPi;   // [rad]
 };
 
 struct IkOptions {

@@ -10,7 +10,8 @@
 //   3. x = LsWeights(...) (1 on the branches of S_c^u ∩ S_f^vc), smoothed by a halflife;
 //   4. q^ = ComposeLsPose(q_rt, q_exp, x), the root's translation the example's or q_rt's;
 //   5. repair: SolveIk to the active constraints' targets (a world point, or where the example's
-//      own effector is) over each effector's limb, within the body model's joint ranges.
+//      own effector is) over each effector's limb, within the body model's joint ranges; what
+//      the limbs cannot reach, the root's translation makes up.
 //
 // The example must already be on the character's skeleton and placed in the world
 // (anim/retarget.h; apps/scene_setup.cpp does both for scene files).
@@ -56,6 +57,9 @@ struct LsPolicySpec {
   // within as far as the example itself turns it there, if further (a hang lifts the arms
   // beyond the shoulder range the body model gives for standing)
   bool joint_limits = true;
+  // what the limbs cannot reach within their ranges, the root's translation makes up (by the
+  // targets' mean miss; a body hanging from a grip hangs where the grip is)
+  bool root_follows_constraints = true;
 };
 
 // What the last Apply did.
@@ -90,6 +94,7 @@ class LsPolicy {
  private:
   explicit LsPolicy(LsPolicySpec spec) : spec_(std::move(spec)) {}
   double ExampleTime(double t) const;
+  std::size_t EffectorIndex(anim::Segment effector) const;  // in spec_.effectors
 
   LsPolicySpec spec_;
   std::vector<int> joints_;  // (neffectors) skeleton joint of each effector
