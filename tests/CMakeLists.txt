@@ -69,7 +69,7 @@ target_compile_definitions(recognize_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_
 add_dependencies(recognize_cli_test tandem)
 
 # the LS compositor and pose repair on a capture: standing performer, hanging character
-tandem_add_test(ls_scenario_test SOURCES control/ls_scenario_test.cpp
+tandem_add_test(ls_scenario_test SOURCES control/ls_scenario_test.cpp control/ls_policy_test.cpp
   LIBS tandem::control tandem::recognition tandem::io)
 
 # The live server: protocol and live world without sockets, then a Beast client against a server

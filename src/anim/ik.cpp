@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "tandem/anim/kinematics.h"
@@ -75,6 +76,20 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
         jacobian.block<3, 3>(3 * t, 3 * column[a]) = skew;
       }
     }
+    // a hinge turns about its axis only: its columns see just that component of a turn, so the
+    // least-squares step leaves the others at zero
+    const auto hinge_axis_w = [&](int j) -> std::optional<Vec3> {
+      if (options.limits.empty() || !options.limits[j].hinge) return std::nullopt;
+      return world[j].rotation * options.limits[j].hinge_axis;
+    };
+    for (int c = 0; c < m; ++c) {
+      if (const auto u = hinge_axis_w(moving[c])) {
+        const Mat3 along = *u * u->transpose();
+        for (std::size_t t = 0; t < targets.size(); ++t) {
+          jacobian.block<3, 3>(3 * t, 3 * c) = jacobian.block<3, 3>(3 * t, 3 * c) * along;
+        }
+      }
+    }
     // d: each moving joint's own (local) turn away from q^, as the world-frame rotation vector
     // that would undo it (local = R_parent^-1 exp(d) R_parent local^)
     for (int c = 0; c < m; ++c) {
@@ -101,6 +116,9 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
     Eigen::VectorXd pull_step = options.pull * back;
     // large deviations: the projection is first order, so a big pull step leaves the targets
     for (int c = 0; c < m; ++c) {
+      if (const auto u = hinge_axis_w(moving[c])) {
+        pull_step.segment<3>(3 * c) = *u * u->dot(pull_step.segment<3>(3 * c));
+      }
       const double norm = pull_step.segment<3>(3 * c).norm();
       if (norm > options.max_pull_step) pull_step.segment<3>(3 * c) *= options.max_pull_step / norm;
     }

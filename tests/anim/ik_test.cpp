@@ -17,8 +17,10 @@ class IkTest : public ::testing::Test {
     ASSERT_TRUE(clip.ok()) << clip.error().message();
     skeleton_ = clip->motion.skeleton;
     pose_ = clip->motion.frame(60);
-    auto body = BuildBodyModel(skeleton_, ForwardKinematics(skeleton_, clip->motion.frame(0)));
+    reference_ = clip->motion.frame(0);
+    auto body = BuildBodyModel(skeleton_, ForwardKinematics(skeleton_, reference_));
     ASSERT_TRUE(body.ok());
+    body_ = *body;
     hand_ = body->body(Segment::kHandRight).joint;
     foot_ = body->body(Segment::kFootLeft).joint;
   }
@@ -27,6 +29,8 @@ class IkTest : public ::testing::Test {
   }
   Skeleton skeleton_;
   Pose pose_;
+  Pose reference_;
+  BodyModel body_;
   int hand_ = -1;
   int foot_ = -1;
 };
@@ -95,6 +99,35 @@ TEST_F(IkTest, NullSpacePullDoesNotFightTheTargets) {
   // the pull works in J's null space: the repair is as small as plain DLS's, within 10 %
   EXPECT_LE(turn_pulled, 1.1 * turn_loose);
   EXPECT_LT(pulled.max_error, 1e-3);
+}
+
+TEST_F(IkTest, HingeKeepsOnlyTheTurnAboutItsAxisWithinItsRange) {
+  // the elbow as the simulated body has it (the body model's hinge axis and range)
+  const Body& forearm = body_.body(Segment::kForearmRight);
+  const int elbow = forearm.joint;
+  std::vector<IkJointLimit> limits(skeleton_.num_joints());
+  for (int j = 0; j < skeleton_.num_joints(); ++j) limits[j].reference_l = reference_.rotations[j];
+  limits[elbow].hinge = true;
+  limits[elbow].hinge_axis = forearm.hinge_axis;
+  limits[elbow].hinge_min = forearm.hinge_min;
+  limits[elbow].hinge_max = forearm.range;
+  // a grip the arm reaches with the elbow bent 0.8 rad about the hinge and the shoulder turned
+  Pose bent = pose_;
+  bent.rotations[elbow] =
+      (reference_.rotations[elbow] * Quat(Eigen::AngleAxisd(0.8, forearm.hinge_axis))).normalized();
+  bent.rotations[skeleton_.parents[elbow]] =
+      (bent.rotations[skeleton_.parents[elbow]] * Quat(Eigen::AngleAxisd(0.3, Vec3::UnitY())))
+          .normalized();
+  const IkTarget targets[] = {{hand_, At(bent, hand_), 2}};
+  const IkResult r = SolveIk(skeleton_, pose_, targets, {.max_iterations = 100, .limits = limits});
+  const Quat relative = reference_.rotations[elbow].conjugate() * r.pose.rotations[elbow];
+  // no swing: the rotation's vector part lies along the axis
+  EXPECT_LT(relative.vec().cross(forearm.hinge_axis).norm(), 1e-9);
+  const double angle = 2.0 * std::atan2(relative.vec().dot(forearm.hinge_axis), relative.w());
+  EXPECT_GE(angle, forearm.hinge_min - 1e-9);
+  EXPECT_LE(angle, forearm.range + 1e-9);
+  // a three-degree shoulder and a hinge still reach it
+  EXPECT_LT(r.max_error, 0.005);
 }
 
 }  // namespace

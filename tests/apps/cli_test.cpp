@@ -142,3 +142,56 @@ TEST_F(CliTest, EveryCaptureFile) {
 }
 
 }  // namespace
+
+namespace {
+
+// Issue 5's LS scenario end to end (examples/hang.toml): a performer standing on the floor
+// drives a character hanging from a bar; legs follow the example (x = 1), arms the performer
+// (x = 0), and the gripping hand stays on the bar after repair, in the pose and in the
+// simulated character. Tandem's own performer, then a shared capture on another rig.
+TEST_F(CliTest, HangScenarioKeepsTheGripOnTheBar) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "hang.toml";
+  const std::string performers[] = {
+      "", (tandem::testing::MocapDir() / "bandai2_wave-right-hand_normal_001.bvh").string()};
+  for (const std::string& performer : performers) {
+    const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) +
+                            " --duration 2 --json" +
+                            (performer.empty() ? "" : " --motion " + Quote(performer)));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    const auto& ls = j["characters"][0]["ls"];
+    ASSERT_TRUE(ls.is_object()) << r.out;
+    EXPECT_GT(ls["constrained_frames"].get<int>(), 50) << performer;
+    EXPECT_GT(ls["constraint_error_before_max_m"].get<double>(), 0.3) << performer;
+    EXPECT_LT(ls["constraint_error_max_m"].get<double>(), 0.01) << performer;
+    EXPECT_LT(ls["simulated_constraint_error_max_m"].get<double>(), 0.01) << performer;
+    for (const char* leg : {"thigh_l", "shank_r", "foot_l"}) {
+      EXPECT_EQ(ls["x"][leg]["min"].get<double>(), 1.0) << leg << " " << performer;
+    }
+    for (const char* arm : {"upper_arm_l", "forearm_r", "hand_r"}) {
+      EXPECT_EQ(ls["x"][arm]["max"].get<double>(), 0.0) << arm << " " << performer;
+    }
+  }
+}
+
+TEST_F(CliTest, HangScenarioErrorsNameTheTable) {
+  const fs::path examples = tandem::testing::SourceDir() / "examples";
+  const fs::path scene = dir_ / "hang.toml";
+  {
+    FILE* f = std::fopen(scene.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fprintf(f,
+                 "duration = 1.0\n[[character]]\nname = \"c\"\nmotion = \"%s\"\n"
+                 "controller = \"kinematic\"\n  [character.ls]\n  actions = \"%s\"\n"
+                 "  action = \"no-such-action\"\n",
+                 (examples / "stand_wave.bvh").c_str(), (examples / "hang_actions.toml").c_str());
+    std::fclose(f);
+  }
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote((dir_ / "o").string()));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("character[0].ls.action"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no action 'no-such-action'"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+}  // namespace

@@ -12,7 +12,9 @@
 // null space so that staying close to q^ does not fight the targets. After each step a joint
 // turned further than max_deviation from its q^ rotation is slerped back to that limit. Root
 // translation and the joints outside the chains are untouched. With `limits`, a joint is then
-// also slerped back into its anatomical range (the body model's, control/ls_policy.h).
+// also slerped back into its anatomical range (the body model's, control/ls_policy.h), and a
+// hinge's Jacobian columns keep only the turn about its axis, so the solver searches the poses
+// a simulated knee or elbow can take instead of projecting onto them afterwards.
 #pragma once
 
 #include <span>

@@ -1,0 +1,170 @@
+// The LS policy over time (control/ls_policy.h) and the retargeting it relies on
+// (anim/retarget.h): a Bandai performer standing and waving drives a character whose example is
+// the CMU 01_14 dangle (iClone rig), retargeted onto the performer's skeleton and hung from a bar.
+#include "tandem/control/ls_policy.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "mocap_data.h"
+#include "tandem/anim/body_model.h"
+#include "tandem/anim/kinematics.h"
+#include "tandem/anim/retarget.h"
+#include "tandem/anim/sampling.h"
+#include "tandem/io/bvh.h"
+
+namespace tandem::control {
+namespace {
+
+using anim::Segment;
+
+Vec3 AxisW(const anim::Body& body, const Transform& frame_w) {
+  return (frame_w.rotation * (body.capsule_to - body.capsule_from)).normalized();
+}
+
+class LsPolicyTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto performer = io::ReadBvh(testing::MocapDir() / "bandai2_wave-right-hand_normal_001.bvh");
+    ASSERT_TRUE(performer.ok()) << performer.error().message();
+    auto example = io::ReadBvh(testing::MocapDir() /
+                               "cmu_01_14_playground_climb_jumpdown_dangle_iclone.bvh");
+    ASSERT_TRUE(example.ok()) << example.error().message();
+    performer_ = new anim::Motion(std::move(performer->motion));
+    source_ = new anim::Motion(anim::ExtractRange(example->motion, 5.9, 7.1));  // the dangle
+    const anim::Skeleton& sk = performer_->skeleton;
+    auto body = anim::BuildBodyModel(sk, anim::ForwardKinematics(sk, performer_->frame(0)));
+    ASSERT_TRUE(body.ok()) << body.error().message();
+    body_ = new anim::BodyModel(std::move(*body));
+    auto source_body = anim::BuildBodyModel(
+        example->motion.skeleton,
+        anim::ForwardKinematics(example->motion.skeleton, example->motion.frame(0)));
+    ASSERT_TRUE(source_body.ok()) << source_body.error().message();
+    source_body_ = new anim::BodyModel(std::move(*source_body));
+  }
+  static void TearDownTestSuite() {
+    delete performer_;
+    delete source_;
+    delete body_;
+    delete source_body_;
+  }
+
+  LsPolicySpec Spec() const {
+    LsPolicySpec spec;
+    spec.body = *body_;
+    spec.skeleton = performer_->skeleton;
+    spec.reference = performer_->frame(0);
+    spec.example = anim::RetargetMotion(*source_, *source_body_, spec.skeleton, spec.body,
+                                        spec.reference);
+    // the performer stands on both feet (given: the shared take's floor is not at z = 0)
+    spec.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
+    spec.constraints.push_back({.effector = Segment::kHandLeft,
+                                .start = 0,
+                                .end = spec.example.duration(),
+                                .target_w = Vec3(0.2, 0.1, 2.3)});
+    return spec;
+  }
+
+  static anim::Motion* performer_;
+  static anim::Motion* source_;
+  static anim::BodyModel* body_;
+  static anim::BodyModel* source_body_;
+};
+
+anim::Motion* LsPolicyTest::performer_ = nullptr;
+anim::Motion* LsPolicyTest::source_ = nullptr;
+anim::BodyModel* LsPolicyTest::body_ = nullptr;
+anim::BodyModel* LsPolicyTest::source_body_ = nullptr;
+
+TEST_F(LsPolicyTest, RetargetedLimbsPointWhereTheSourceLimbsPoint) {
+  const LsPolicySpec spec = Spec();
+  double worst = 0;  // [rad]
+  for (int f = 0; f < source_->num_frames; f += 9) {
+    const auto source_w = anim::ForwardKinematics(source_->skeleton, source_->frame(f));
+    const auto target_w = anim::ForwardKinematics(spec.skeleton, spec.example.frame(f));
+    for (Segment s : {Segment::kThighLeft, Segment::kShankRight, Segment::kUpperArmLeft,
+                      Segment::kForearmRight}) {
+      const anim::Body& a = source_body_->body(s);
+      const anim::Body& b = body_->body(s);
+      const double angle =
+          std::acos(std::clamp(AxisW(a, source_w[a.joint]).dot(AxisW(b, target_w[b.joint])),
+                               -1.0, 1.0));
+      worst = std::max(worst, angle);
+    }
+  }
+  RecordProperty("worst_limb_direction_deg", std::to_string(worst * 180 / kPi));
+  EXPECT_LT(worst, 5 * kPi / 180);
+}
+
+TEST_F(LsPolicyTest, LegsFollowTheExampleArmsThePerformerGripOnTheBar) {
+  auto policy = LsPolicy::Create(Spec());
+  ASSERT_TRUE(policy.ok()) << policy.error().message();
+  std::vector<LsFrame> frames;
+  const anim::Motion out = ApplyLsPolicy(*policy, *performer_, &frames);
+  ASSERT_EQ(out.num_frames, performer_->num_frames);
+  const anim::Skeleton& sk = performer_->skeleton;
+  const int knee = body_->body(Segment::kShankLeft).joint;
+  const int elbow_l = body_->body(Segment::kForearmLeft).joint;
+  const int elbow_r = body_->body(Segment::kForearmRight).joint;
+  const int hand = body_->body(Segment::kHandLeft).joint;
+  const anim::Body& forearm = body_->body(Segment::kForearmLeft);
+  double worst_grip = 0, worst_before = 0, worst_swing = 0;
+  for (int f = 0; f < out.num_frames; ++f) {
+    const LsFrame& lf = frames[f];
+    EXPECT_EQ(lf.x[knee], 1.0) << f;
+    EXPECT_EQ(lf.x[elbow_r], 0.0) << f;
+    ASSERT_EQ(lf.targets.size(), 1u);
+    const anim::Pose pose = out.frame(f);
+    const Vec3 at = anim::ForwardKinematics(sk, pose)[hand].translation;
+    worst_grip = std::max(worst_grip, (at - Vec3(0.2, 0.1, 2.3)).norm());
+    worst_before = std::max(worst_before, lf.error_before);
+    // the repaired elbow turns only about the simulated hinge's axis
+    const Quat relative = performer_->frame(0).rotations[elbow_l].conjugate() *
+                          pose.rotations[elbow_l];
+    worst_swing = std::max(worst_swing, relative.vec().cross(forearm.hinge_axis).norm());
+  }
+  RecordProperty("grip_error_before_max_m", std::to_string(worst_before));
+  RecordProperty("grip_error_max_m", std::to_string(worst_grip));
+  EXPECT_GT(worst_before, 0.3);  // the performer's hand is nowhere near the bar
+  EXPECT_LT(worst_grip, 0.01);   // issue 5: within 1 cm after repair
+  EXPECT_LT(worst_swing, 1e-6);
+  // the legs are the example's (x = 1): the knee as it bends in the example
+  const anim::Pose q_exp = anim::SampleMotion(policy->spec().example, frames[40].example_time);
+  EXPECT_LT(QuatAngularDistance(out.frame(40).rotations[knee], q_exp.rotations[knee]), 1e-6);
+}
+
+TEST_F(LsPolicyTest, ResetForgetsThePreviousPerformer) {
+  auto policy = LsPolicy::Create(Spec());
+  ASSERT_TRUE(policy.ok());
+  const anim::Pose first = policy->Apply(performer_->frame(0), 0.0, 0.0);
+  for (int f = 1; f < 30; ++f) policy->Apply(performer_->frame(f), f / 30.0, 1 / 30.0);
+  policy->Reset();
+  const anim::Pose again = policy->Apply(performer_->frame(0), 0.0, 0.0);
+  for (int j = 0; j < performer_->num_joints(); ++j) {
+    EXPECT_LT(QuatAngularDistance(first.rotations[j], again.rotations[j]), 1e-9) << j;
+  }
+}
+
+TEST_F(LsPolicyTest, BadSpecsAreRefusedWithTheReason) {
+  LsPolicySpec spec = Spec();
+  spec.constraints[0].effector = Segment::kThorax;
+  auto bad = LsPolicy::Create(spec);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().why.find("not one of the policy's effectors"), std::string::npos)
+      << bad.error().message();
+
+  spec = Spec();
+  spec.example = *source_;  // still on the iClone skeleton
+  bad = LsPolicy::Create(spec);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().why.find("character's skeleton"), std::string::npos)
+      << bad.error().message();
+
+  spec = Spec();
+  spec.performer_constrained = std::vector<std::uint8_t>{1, 1};
+  EXPECT_FALSE(LsPolicy::Create(spec).ok());
+}
+
+}  // namespace
+}  // namespace tandem::control
