@@ -39,6 +39,18 @@ Result<LiveWorld> LiveWorld::Create(control::SimulationSpec spec,
   }
   live.placements_ = std::move(placements);
   live.live_.resize(spec.characters.size());
+  live.ls_.resize(spec.characters.size());
+  for (std::size_t c = 0; c < spec.characters.size(); ++c) {
+    if (!spec.characters[c].ls) continue;
+    auto policy = control::LsPolicy::Create(*spec.characters[c].ls);
+    if (!policy) {
+      return Error{"cannot start the live world",
+                   fmt::format("character '{}': {}", spec.characters[c].name,
+                               policy.error().where),
+                   policy.error().why};
+    }
+    live.ls_[c].emplace(std::move(*policy));
+  }
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     live.live_[c].frames.skeleton = spec.characters[c].motion.skeleton;
   }
@@ -58,6 +70,11 @@ Status LiveWorld::Build(control::SimulationSpec spec) {
     sim_->world().SetCharacterState(c, *live_target_);
   }
   return {};
+}
+
+const control::LsFrame* LiveWorld::ls_frame(int c) const {
+  if (!ls_[c] || live_[c].frames.num_frames == 0) return nullptr;
+  return &ls_[c]->last();
 }
 
 int LiveWorld::FindCharacter(const std::string& name) const {
@@ -86,7 +103,8 @@ void LiveWorld::UpdateTarget(int c) {
 void LiveWorld::SetLivePose(int c, const PoseFrame& frame, double rate) {
   const control::CharacterSetup& setup = spec().characters[c];
   Live& l = live_[c];
-  if (!l.active) {
+  const bool started = !l.active;
+  if (started) {
     events_.push_back({"performer", time(), setup.name, "live pose stream started"});
   }
   l.active = true;
@@ -108,6 +126,12 @@ void LiveWorld::SetLivePose(int c, const PoseFrame& frame, double rate) {
   const Transform& place = placements_[c];
   pose.translations[0] = place.Apply(frame.root);
   pose.rotations[0] = (place.rotation * frame.rotations[0]).normalized();
+  if (ls_[c]) {
+    // a new performer starts the policy afresh (contact states, x); the example runs on the
+    // simulation's clock
+    if (started) ls_[c]->Reset();
+    pose = ls_[c]->Apply(pose, time(), started ? 0.0 : 1.0 / rate);
+  }
   if (l.frames.num_frames >= kLiveFrames) {
     l.frames.translations.erase(l.frames.translations.begin(), l.frames.translations.begin() + nj);
     l.frames.rotations.erase(l.frames.rotations.begin(), l.frames.rotations.begin() + nj);

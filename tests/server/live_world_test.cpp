@@ -114,5 +114,49 @@ TEST(LiveWorld, SceneJsonDescribesBodies) {
   EXPECT_EQ(scene["objects"].size(), static_cast<std::size_t>(kProjectiles));
 }
 
+// Issue 5: the scene file's LS policy drives a live performer. The project's walking clip
+// streams as the performer; the example is the project's hanging swing (examples/hang_swing.bvh,
+// the same skeleton) with the left hand on its own bar grip. The target's left hand is where the
+// example's grip is, though the walker's hand swings at its hip.
+TEST(LiveWorld, LsPolicyComposesAndRepairsEveryPerformerFrame) {
+  control::SimulationSpec spec = testing::WalkSpec(1);
+  control::CharacterSetup& setup = spec.characters[0];
+  auto example = io::ReadBvh(testing::SourceDir() / "examples" / "hang_swing.bvh");
+  ASSERT_TRUE(example) << example.error().message();
+  control::LsPolicySpec ls;
+  ls.body = setup.body;
+  ls.skeleton = setup.motion.skeleton;
+  ls.reference = setup.motion.frame(0);
+  ls.example = example->motion;
+  ls.example.skeleton = ls.skeleton;  // the same joints; the character's bone offsets
+  ls.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
+  ls.constraints.push_back(
+      {.effector = anim::Segment::kHandLeft, .start = 0, .end = ls.example.duration()});
+  setup.ls = std::move(ls);
+  setup.controller = control::ControllerKind::kKinematic;
+  auto live = LiveWorld::Create(std::move(spec));
+  ASSERT_TRUE(live) << live.error().message();
+  EXPECT_EQ(live->ls_frame(0), nullptr);
+  const anim::Motion& clip = testing::WalkClip();
+  const int first = anim::LeadingPoseFrames(clip);
+  const double step = 1.0 / clip.frame_rate;
+  const int hand = live->spec().characters[0].body.segment_to_body[static_cast<int>(
+      anim::Segment::kHandLeft)];
+  double worst = 0, before = 0;
+  for (int f = 0; f < 30; ++f) {
+    live->SetLivePose(0, FrameOf(clip, first + f, f), clip.frame_rate);
+    const control::LsFrame* lf = live->ls_frame(0);
+    ASSERT_NE(lf, nullptr);
+    ASSERT_EQ(lf->targets.size(), 1u);
+    before = std::max(before, lf->error_before);
+    for (int s = 0; s < static_cast<int>(step / live->spec().timestep); ++s) live->Step();
+    // the kinematic character's hand body is on the repaired grip
+    const Vec3 at = live->simulation().target(0).bodies_w[hand].translation;
+    worst = std::max(worst, (at - lf->targets[0].position_w).norm());
+  }
+  EXPECT_GT(before, 0.3);  // the walker's hand is far from the grip
+  EXPECT_LT(worst, 0.01);
+}
+
 }  // namespace
 }  // namespace tandem::server

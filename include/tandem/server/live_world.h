@@ -1,6 +1,7 @@
 // The world the live server simulates: a control::Simulation (so the same targets, control,
 // measurements and events as `tandem run`), with each character's target coming either from its
-// scene motion or from a performer's live pose stream (Simulation::SetExternalTarget), and with
+// scene motion or from a performer's live pose stream (Simulation::SetExternalTarget; through the
+// character's LS policy when it has one), and with
 // the controller's parameters changeable while it runs (the /control commands).
 // Single-threaded: the server's simulation thread owns it.
 //
@@ -52,6 +53,10 @@ class LiveWorld {
   // The performer left: the character holds its last live pose (zero velocity) and settles.
   void ReleaseLive(int character);
   bool live(int character) const { return live_[character].active; }
+  // A character with an LS policy (CharacterSetup::ls): each performer frame is q_rt, and the
+  // target is the composed and repaired pose (control/ls_policy.h). What the last frame's
+  // policy did, or null for a character without one or before its first frame.
+  const control::LsFrame* ls_frame(int character) const;
   // Seq of the last performer frame in the target, or -1.
   std::int64_t live_seq(int character) const { return live_[character].seq; }
 
@@ -90,6 +95,7 @@ class LiveWorld {
   std::optional<control::Simulation> sim_;
   std::vector<Transform> placements_;
   std::vector<Live> live_;
+  std::vector<std::optional<control::LsPolicy>> ls_;  // (ncharacters)
   std::optional<physics::KinematicState> live_target_;  // scratch for UpdateTarget
   std::vector<Push> pushes_;
   std::vector<LiveEvent> events_;
