@@ -12,7 +12,10 @@
 #include "tandem/anim/body_model.h"
 #include "tandem/anim/ik.h"
 #include "tandem/anim/kinematics.h"
+#include "tandem/anim/retarget.h"
+#include "tandem/anim/sampling.h"
 #include "tandem/control/ls_compositor.h"
+#include "tandem/control/ls_policy.h"
 #include "tandem/io/bvh.h"
 #include "tandem/recognition/dtw.h"
 #include "tandem/recognition/recognizer.h"
@@ -146,6 +149,45 @@ void BM_LsComposeAndRepair(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LsComposeAndRepair)->Unit(benchmark::kMicrosecond);
+
+// The whole LS policy per performer frame, as `tandem serve` runs it (control/ls_policy.h):
+// contact states, x, the blend and repair of the gripping hand onto a bar, with hinge elbows and
+// joint ranges. Performer: the Bandai wave; example: the CMU 01_14 dangle retargeted onto it.
+void BM_LsPolicyApply(benchmark::State& state) {
+  const anim::Motion performer = LoadMotion("bandai2_wave-right-hand_normal_001.bvh");
+  const anim::Motion capture = LoadMotion("cmu_01_14_playground_climb_jumpdown_dangle_iclone.bvh");
+  const anim::Skeleton& sk = performer.skeleton;
+  const auto body = anim::BuildBodyModel(sk, anim::ForwardKinematics(sk, performer.frame(0)));
+  const auto source_body = anim::BuildBodyModel(
+      capture.skeleton, anim::ForwardKinematics(capture.skeleton, capture.frame(0)));
+  if (!body || !source_body) {
+    state.SkipWithError("cannot build the body models");
+    return;
+  }
+  control::LsPolicySpec spec;
+  spec.body = *body;
+  spec.skeleton = sk;
+  spec.reference = performer.frame(0);
+  spec.example = anim::RetargetMotion(anim::ExtractRange(capture, 5.9, 7.1), *source_body, sk,
+                                      *body, spec.reference);
+  spec.constraints.push_back({.effector = anim::Segment::kHandLeft,
+                              .start = 0,
+                              .end = spec.example.duration(),
+                              .target_w = Vec3(0.2, 0.1, 2.3)});
+  auto policy = control::LsPolicy::Create(spec);
+  if (!policy) {
+    state.SkipWithError(policy.error().message().c_str());
+    return;
+  }
+  int f = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        policy->Apply(performer.frame(f), f / performer.frame_rate, 1 / performer.frame_rate));
+    f = (f + 1) % performer.num_frames;
+  }
+  state.counters["iterations_last"] = policy->last().iterations;
+}
+BENCHMARK(BM_LsPolicyApply)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -81,6 +81,12 @@ Result<LsPolicy> LsPolicy::Create(LsPolicySpec spec) {
       if (a == root) break;
     }
     p.chains_.push_back(std::max(length, 1));
+    // the limb's reach: its bones from the chain's top joint down to the effector
+    double reach = 0;
+    for (int j = joint, k = 0; k < p.chains_.back() && j >= 0; ++k, j = sk.parents[j]) {
+      reach += p.spec_.reference.translations[j].norm();
+    }
+    p.reaches_.push_back(reach);
   }
   if (p.spec_.joint_limits) {
     // each joint within its body's range of the reference pose (merged joints: the same range)
@@ -216,6 +222,23 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
         ranges_[j], QuatAngularDistance(q_exp.rotations[j], limits_[j].reference_l) + 1e-6);
   }
   ik.limits = limits_;
+  // a target beyond a limb's reach from where q^ puts the limb's root: the body moves toward
+  // it first (to 98 % of the reach, the arm of a hanging body nearly straight), so the solver
+  // does not spend its iterations stretching for what it cannot reach
+  const Vec3 composed_root = q_hat.translations[0];
+  if (spec_.root_follows_constraints && !f.targets.empty()) {
+    anim::ForwardKinematics(sk, q_hat.translations, q_hat.rotations, world_);
+    Vec3 move = Vec3::Zero();
+    for (std::size_t t = 0; t < f.targets.size(); ++t) {
+      const std::size_t e = EffectorIndex(f.target_effectors[t]);
+      int top = joints_[e];
+      for (int k = 0; k < chains_[e]; ++k) top = sk.parents[top];
+      const Vec3 to = f.targets[t].position_w - world_[top].translation;
+      const double reach = 0.98 * reaches_[e];
+      if (to.norm() > reach) move += to * (1.0 - reach / to.norm());
+    }
+    q_hat.translations[0] += move / static_cast<double>(f.targets.size());
+  }
   // start from the example's limbs where it holds a constraint: the example meets it (or nearly)
   // and is a real pose of that limb, so the local solver need not find its way from q^'s
   start_ = q_hat;
@@ -251,7 +274,8 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
     }
   }
   f.error_after = repaired.max_error;
-  f.error_before = 0;
+  f.error_before = 0;  // of q^ as composed, before any repair
+  q_hat.translations[0] = composed_root;
   if (!f.targets.empty()) {
     anim::ForwardKinematics(sk, q_hat.translations, q_hat.rotations, world_);
     for (const anim::IkTarget& target : f.targets) {

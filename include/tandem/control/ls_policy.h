@@ -99,6 +99,7 @@ class LsPolicy {
   LsPolicySpec spec_;
   std::vector<int> joints_;  // (neffectors) skeleton joint of each effector
   std::vector<int> chains_;  // (neffectors) IK chain length of each effector's limb
+  std::vector<double> reaches_;  // (neffectors) [m] the limb's length along that chain
   std::vector<double> ranges_;             // (njoints) [rad] body model ranges, or empty
   std::vector<anim::IkJointLimit> limits_;  // (njoints) this frame's, or empty
   // state
