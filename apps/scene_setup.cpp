@@ -117,8 +117,7 @@ Result<control::LsPolicySpec> BuildLs(const io::SceneLs& ls, const control::Char
   if (!bvh) return bvh.error();
   const anim::Motion& capture = bvh->motion;
   // the part: start/end, else the whole clip after a pasted-on T-pose
-  const double part_start =
-      start.value_or(anim::LeadingPoseFrames(capture) / capture.frame_rate);
+  const double part_start = start.value_or(anim::LeadingPoseFrames(capture) / capture.frame_rate);
   const double part_end = end.value_or(capture.duration());
   if (!(part_start < capture.duration()) || !(part_end > part_start)) {
     return Error{what, source,
@@ -136,8 +135,7 @@ Result<control::LsPolicySpec> BuildLs(const io::SceneLs& ls, const control::Char
   spec.body = setup.body;
   spec.skeleton = setup.motion.skeleton;
   spec.reference = setup.motion.frame(0);
-  spec.example =
-      anim::RetargetMotion(part, *source_body, spec.skeleton, spec.body, spec.reference);
+  spec.example = anim::RetargetMotion(part, *source_body, spec.skeleton, spec.body, spec.reference);
   spec.loop = ls.loop;
   spec.effectors = ls.effectors;
   spec.halflife = ls.halflife;
@@ -159,8 +157,8 @@ Result<control::LsPolicySpec> BuildLs(const io::SceneLs& ls, const control::Char
                    fmt::format("the constraint's effector {} is not in {}.effectors",
                                anim::SegmentName(c.effector), path)};
     }
-    control::LsConstraint lc{.effector = c.effector, .start = 0, .end = length,
-                             .target_w = c.target_w};
+    control::LsConstraint lc{
+        .effector = c.effector, .start = 0, .end = length, .target_w = c.target_w};
     if (c.phase_begin) {
       lc.start = *c.phase_begin * length;
       lc.end = *c.phase_end * length;

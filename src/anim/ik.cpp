@@ -144,12 +144,12 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
           if (angle > kPi) angle -= 2 * kPi;
           if (angle < -kPi) angle += 2 * kPi;
           angle = std::clamp(angle, limit.hinge_min, limit.hinge_max);
-          local = (limit.reference_l * Quat(Eigen::AngleAxisd(angle, limit.hinge_axis))).normalized();
+          local =
+              (limit.reference_l * Quat(Eigen::AngleAxisd(angle, limit.hinge_axis))).normalized();
         }
         const double from_reference = QuatAngularDistance(local, limit.reference_l);
         if (from_reference > limit.max_angle) {
-          local =
-              limit.reference_l.slerp(limit.max_angle / from_reference, local).normalized();
+          local = limit.reference_l.slerp(limit.max_angle / from_reference, local).normalized();
         }
       }
       pose.rotations[j] = local;

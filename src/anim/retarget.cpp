@@ -40,8 +40,7 @@ Vec3 SecondAxis(const BodyModel& body, std::span<const Transform> world, Segment
     case Segment::kPelvis:  // the spine's start, up from the hips
       return JointOf(body, world, Segment::kAbdomen) - JointOf(body, world, Segment::kPelvis);
     case Segment::kAbdomen:
-      return JointOf(body, world, Segment::kThighLeft) -
-             JointOf(body, world, Segment::kThighRight);
+      return JointOf(body, world, Segment::kThighLeft) - JointOf(body, world, Segment::kThighRight);
     case Segment::kThorax:  // the shoulder line
       return JointOf(body, world, Segment::kUpperArmLeft) -
              JointOf(body, world, Segment::kUpperArmRight);

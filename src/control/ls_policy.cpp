@@ -152,12 +152,10 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
   f.performer.resize(ne);
   for (std::size_t e = 0; e < ne; ++e) {
     const Transform& frame = world_[joints_[e]];
-    const double height =
-        anim::LowestPoint(body.bodies[body.segment_to_body[static_cast<int>(spec_.effectors[e])]],
-                          frame);
-    const double speed = started_ && dt > 0
-                             ? (frame.translation - previous_w_[e]).norm() / dt
-                             : 0.0;  // the first frame: as if still
+    const double height = anim::LowestPoint(
+        body.bodies[body.segment_to_body[static_cast<int>(spec_.effectors[e])]], frame);
+    const double speed = started_ && dt > 0 ? (frame.translation - previous_w_[e]).norm() / dt
+                                            : 0.0;  // the first frame: as if still
     contact_[e] = anim::UpdateContact(spec_.contacts, contact_[e] != 0, height, speed);
     previous_w_[e] = frame.translation;
     f.performer[e] = spec_.performer_constrained ? (*spec_.performer_constrained)[e] : contact_[e];

@@ -42,9 +42,9 @@ Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array, const
       const bool constraint = key == "action" && ks == "constraint";
       if ((label_key.empty() || ks != label_key) && ks != "clip" && ks != "start" && ks != "end" &&
           !constraint) {
-        const std::string known = label_key.empty() ? std::string("clip, start, end")
-                                                    : fmt::format("{}, clip, start, end{}", label_key,
-                                                                  constraint_hint);
+        const std::string known =
+            label_key.empty() ? std::string("clip, start, end")
+                              : fmt::format("{}, clip, start, end{}", label_key, constraint_hint);
         return at(k.source(), fmt::format("unknown key '{}' in {} (known: {})", ks, path, known));
       }
     }

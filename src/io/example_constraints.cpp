@@ -56,8 +56,8 @@ Result<std::vector<ExampleConstraint>> ReadExampleConstraints(const toml::node& 
     // effector: which end of the body the constraint holds
     const toml::node* effector = table.get("effector");
     if (!effector) {
-      return at(table, fmt::format("{}.effector is missing (hand_l, hand_r, foot_l, foot_r, head)",
-                                   p));
+      return at(table,
+                fmt::format("{}.effector is missing (hand_l, hand_r, foot_l, foot_r, head)", p));
     }
     const auto segment =
         effector->is_string() ? anim::SegmentFromName(effector->as_string()->get()) : std::nullopt;
@@ -87,8 +87,8 @@ Result<std::vector<ExampleConstraint>> ReadExampleConstraints(const toml::node& 
       }
       const toml::array* range = n->as_array();
       if (!range || range->size() != 2) {
-        return at(*n, fmt::format("{}.phase must be an array of 2 numbers [begin, end] in [0, 1]",
-                                  p));
+        return at(*n,
+                  fmt::format("{}.phase must be an array of 2 numbers [begin, end] in [0, 1]", p));
       }
       auto a = number(*range->get(0), p + ".phase[0]");
       if (!a) return a.error();

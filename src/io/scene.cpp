@@ -12,8 +12,8 @@
 #include <system_error>
 #include <utility>
 
-#include "tandem/anim/body_model.h"
 #include "internal/example_constraints_toml.h"
+#include "tandem/anim/body_model.h"
 #include "tandem/io/file.h"
 
 namespace tandem::io {
@@ -29,11 +29,19 @@ constexpr std::string_view kSceneKeys[] = {"duration",    "timestep",  "gravity"
                                            "output_rate", "character", "object"};
 constexpr std::string_view kCharacterKeys[] = {"name",   "motion",     "start", "loop",
                                                "offset", "yaw",        "mass",  "mapping",
-                                               "scale",  "controller", "kd",
-                                               "ls"};
-constexpr std::string_view kLsKeys[] = {
-    "actions",   "action",    "example", "start", "end",  "loop", "halflife", "effectors",
-    "performer_constrained", "root", "repair_iterations", "constraint"};
+                                               "scale",  "controller", "kd",    "ls"};
+constexpr std::string_view kLsKeys[] = {"actions",
+                                        "action",
+                                        "example",
+                                        "start",
+                                        "end",
+                                        "loop",
+                                        "halflife",
+                                        "effectors",
+                                        "performer_constrained",
+                                        "root",
+                                        "repair_iterations",
+                                        "constraint"};
 constexpr std::string_view kLsRoots[] = {"example", "performer"};
 // clang-format off
 constexpr std::string_view kKdKeys[] = {
@@ -437,8 +445,8 @@ Status ReadEffectors(const TableReader& t, std::string_view key, std::vector<ani
                                  t.PathOf(key), i));
     }
     if (std::find(out->begin(), out->end(), *seg) != out->end()) {
-      return t.At(e, fmt::format("{}[{}] '{}' is listed twice", t.PathOf(key), i,
-                                 anim::SegmentName(*seg)));
+      return t.At(
+          e, fmt::format("{}[{}] '{}' is listed twice", t.PathOf(key), i, anim::SegmentName(*seg)));
     }
     out->push_back(*seg);
   }
@@ -450,9 +458,10 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
   const TableReader t(locator, table, std::move(path));
   if (Status s = t.CheckKeys(kLsKeys); !s) return s;
   if (t.Has("actions") == t.Has("example")) {
-    return t.AtTable(fmt::format("{} needs the example: actions (an ACTIONS.toml, with action) or "
-                                 "example (a BVH), one of them",
-                                 t.path()));
+    return t.AtTable(
+        fmt::format("{} needs the example: actions (an ACTIONS.toml, with action) or "
+                    "example (a BVH), one of them",
+                    t.path()));
   }
   std::string text;
   if (t.Has("actions")) {
@@ -468,8 +477,8 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
     }
   } else {
     if (t.Has("action")) {
-      return t.At(*t.Find("action"), fmt::format("{} needs actions (an ACTIONS.toml)",
-                                                 t.PathOf("action")));
+      return t.At(*t.Find("action"),
+                  fmt::format("{} needs actions (an ACTIONS.toml)", t.PathOf("action")));
     }
     if (Status s = t.Text("example", &text); !s) return s;
     ls->example = Resolve(scene_file, text);
@@ -484,8 +493,8 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
   if (Status s = t.Number("halflife", kNonNegative, &ls->halflife); !s) return s;
   if (Status s = ReadEffectors(t, "effectors", &ls->effectors); !s) return s;
   if (ls->effectors.empty()) {
-    return t.At(*t.Find("effectors"), fmt::format("{} must name at least one effector",
-                                                  t.PathOf("effectors")));
+    return t.At(*t.Find("effectors"),
+                fmt::format("{} must name at least one effector", t.PathOf("effectors")));
   }
   if (t.Has("performer_constrained")) {
     std::vector<anim::Segment> forced;

@@ -45,8 +45,7 @@ Result<LiveWorld> LiveWorld::Create(control::SimulationSpec spec,
     auto policy = control::LsPolicy::Create(*spec.characters[c].ls);
     if (!policy) {
       return Error{"cannot start the live world",
-                   fmt::format("character '{}': {}", spec.characters[c].name,
-                               policy.error().where),
+                   fmt::format("character '{}': {}", spec.characters[c].name, policy.error().where),
                    policy.error().why};
     }
     live.ls_[c].emplace(std::move(*policy));

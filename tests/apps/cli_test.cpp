@@ -154,9 +154,9 @@ TEST_F(CliTest, HangScenarioKeepsTheGripOnTheBar) {
   const std::string performers[] = {
       "", (tandem::testing::MocapDir() / "bandai2_wave-right-hand_normal_001.bvh").string()};
   for (const std::string& performer : performers) {
-    const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) +
-                            " --duration 2 --json" +
-                            (performer.empty() ? "" : " --motion " + Quote(performer)));
+    const CliRun r =
+        Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) +
+               " --duration 2 --json" + (performer.empty() ? "" : " --motion " + Quote(performer)));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     const auto& ls = j["characters"][0]["ls"];

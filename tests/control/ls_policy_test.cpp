@@ -28,8 +28,8 @@ class LsPolicyTest : public ::testing::Test {
   static void SetUpTestSuite() {
     auto performer = io::ReadBvh(testing::MocapDir() / "bandai2_wave-right-hand_normal_001.bvh");
     ASSERT_TRUE(performer.ok()) << performer.error().message();
-    auto example = io::ReadBvh(testing::MocapDir() /
-                               "cmu_01_14_playground_climb_jumpdown_dangle_iclone.bvh");
+    auto example =
+        io::ReadBvh(testing::MocapDir() / "cmu_01_14_playground_climb_jumpdown_dangle_iclone.bvh");
     ASSERT_TRUE(example.ok()) << example.error().message();
     performer_ = new anim::Motion(std::move(performer->motion));
     source_ = new anim::Motion(anim::ExtractRange(example->motion, 5.9, 7.1));  // the dangle
@@ -55,8 +55,8 @@ class LsPolicyTest : public ::testing::Test {
     spec.body = *body_;
     spec.skeleton = performer_->skeleton;
     spec.reference = performer_->frame(0);
-    spec.example = anim::RetargetMotion(*source_, *source_body_, spec.skeleton, spec.body,
-                                        spec.reference);
+    spec.example =
+        anim::RetargetMotion(*source_, *source_body_, spec.skeleton, spec.body, spec.reference);
     // the performer stands on both feet (given: the shared take's floor is not at z = 0)
     spec.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
     spec.constraints.push_back({.effector = Segment::kHandLeft,
@@ -87,9 +87,8 @@ TEST_F(LsPolicyTest, RetargetedLimbsPointWhereTheSourceLimbsPoint) {
                       Segment::kForearmRight}) {
       const anim::Body& a = source_body_->body(s);
       const anim::Body& b = body_->body(s);
-      const double angle =
-          std::acos(std::clamp(AxisW(a, source_w[a.joint]).dot(AxisW(b, target_w[b.joint])),
-                               -1.0, 1.0));
+      const double angle = std::acos(
+          std::clamp(AxisW(a, source_w[a.joint]).dot(AxisW(b, target_w[b.joint])), -1.0, 1.0));
       worst = std::max(worst, angle);
     }
   }
@@ -120,8 +119,8 @@ TEST_F(LsPolicyTest, LegsFollowTheExampleArmsThePerformerGripOnTheBar) {
     worst_grip = std::max(worst_grip, (at - Vec3(0.2, 0.1, 2.3)).norm());
     worst_before = std::max(worst_before, lf.error_before);
     // the repaired elbow turns only about the simulated hinge's axis
-    const Quat relative = performer_->frame(0).rotations[elbow_l].conjugate() *
-                          pose.rotations[elbow_l];
+    const Quat relative =
+        performer_->frame(0).rotations[elbow_l].conjugate() * pose.rotations[elbow_l];
     worst_swing = std::max(worst_swing, relative.vec().cross(forearm.hinge_axis).norm());
   }
   RecordProperty("grip_error_before_max_m", std::to_string(worst_before));

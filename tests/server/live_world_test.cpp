@@ -140,8 +140,8 @@ TEST(LiveWorld, LsPolicyComposesAndRepairsEveryPerformerFrame) {
   const anim::Motion& clip = testing::WalkClip();
   const int first = anim::LeadingPoseFrames(clip);
   const double step = 1.0 / clip.frame_rate;
-  const int hand = live->spec().characters[0].body.segment_to_body[static_cast<int>(
-      anim::Segment::kHandLeft)];
+  const int hand =
+      live->spec().characters[0].body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
   double worst = 0, before = 0;
   for (int f = 0; f < 30; ++f) {
     live->SetLivePose(0, FrameOf(clip, first + f, f), clip.frame_rate);

@@ -38,11 +38,11 @@ struct LsConstraint {
 };
 
 struct LsPolicySpec {
-  anim::BodyModel body;    // the character's (its skeleton is the example's and q_rt's)
+  anim::BodyModel body;     // the character's (its skeleton is the example's and q_rt's)
   anim::Skeleton skeleton;  // the character's
   anim::Pose reference;     // the pose `body` was built from: the zero of the joint ranges
-  anim::Motion example;    // q_exp over time: starts at 0 s, placed in the world
-  bool loop = true;        // the example repeats (else holds its last frame)
+  anim::Motion example;     // q_exp over time: starts at 0 s, placed in the world
+  bool loop = true;         // the example repeats (else holds its last frame)
   std::vector<anim::Segment> effectors = {anim::Segment::kHead, anim::Segment::kHandLeft,
                                           anim::Segment::kHandRight, anim::Segment::kFootLeft,
                                           anim::Segment::kFootRight};
@@ -50,7 +50,7 @@ struct LsPolicySpec {
   // per effector, constrained for the performer; unset: detected from floor contact
   std::optional<std::vector<std::uint8_t>> performer_constrained;
   anim::ContactThresholds contacts;
-  double halflife = 0.15;        // [s] >= 0, of x's changes
+  double halflife = 0.15;         // [s] >= 0, of x's changes
   bool root_from_example = true;  // q^'s root translation: the example's (else q_rt's)
   anim::IkOptions ik{.max_iterations = 60, .tolerance = 1e-4, .pull = 0.0, .max_pull_step = 0.02};
   // repair keeps each joint within its body's range of the reference pose (anim::TraitsOf), or
@@ -64,15 +64,15 @@ struct LsPolicySpec {
 
 // What the last Apply did.
 struct LsFrame {
-  double example_time = 0;                    // [s] of q_exp
-  std::vector<std::uint8_t> performer;        // (neffectors) constrained for the performer
-  std::vector<std::uint8_t> character;        // (neffectors) constrained for the character
-  std::vector<double> x;                      // (njoints) smoothed weights used
-  std::vector<anim::IkTarget> targets;        // active constraints' targets
+  double example_time = 0;                      // [s] of q_exp
+  std::vector<std::uint8_t> performer;          // (neffectors) constrained for the performer
+  std::vector<std::uint8_t> character;          // (neffectors) constrained for the character
+  std::vector<double> x;                        // (njoints) smoothed weights used
+  std::vector<anim::IkTarget> targets;          // active constraints' targets
   std::vector<anim::Segment> target_effectors;  // (ntargets) which effector each is
-  double error_before = 0;                    // [m] largest target distance in q^
-  double error_after = 0;                     // [m] after repair
-  int iterations = 0;                         // IK iterations used
+  double error_before = 0;                      // [m] largest target distance in q^
+  double error_after = 0;                       // [m] after repair
+  int iterations = 0;                           // IK iterations used
 };
 
 class LsPolicy {
@@ -97,10 +97,10 @@ class LsPolicy {
   std::size_t EffectorIndex(anim::Segment effector) const;  // in spec_.effectors
 
   LsPolicySpec spec_;
-  std::vector<int> joints_;  // (neffectors) skeleton joint of each effector
-  std::vector<int> chains_;  // (neffectors) IK chain length of each effector's limb
-  std::vector<double> reaches_;  // (neffectors) [m] the limb's length along that chain
-  std::vector<double> ranges_;             // (njoints) [rad] body model ranges, or empty
+  std::vector<int> joints_;                 // (neffectors) skeleton joint of each effector
+  std::vector<int> chains_;                 // (neffectors) IK chain length of each effector's limb
+  std::vector<double> reaches_;             // (neffectors) [m] the limb's length along that chain
+  std::vector<double> ranges_;              // (njoints) [rad] body model ranges, or empty
   std::vector<anim::IkJointLimit> limits_;  // (njoints) this frame's, or empty
   // state
   bool started_ = false;

@@ -19,11 +19,11 @@ namespace tandem::io {
 // constraints ([[action.constraint]] tables, tandem/io/example_constraints.h), which pose
 // repair meets when the action is an LS example.
 struct ClipSegmentSpec {
-  std::string label;            // action name ("none" allowed only in segments)
-  std::filesystem::path clip;   // resolved against the TOML file's folder
-  std::optional<double> start;  // [s] >= 0
-  std::optional<double> end;    // [s] > start
-  std::string where;            // "file:line:column" of the table, for later errors
+  std::string label;                           // action name ("none" allowed only in segments)
+  std::filesystem::path clip;                  // resolved against the TOML file's folder
+  std::optional<double> start;                 // [s] >= 0
+  std::optional<double> end;                   // [s] > start
+  std::string where;                           // "file:line:column" of the table, for later errors
   std::vector<ExampleConstraint> constraints;  // actions only; empty when none are stated
 };
 

@@ -63,8 +63,8 @@ struct SceneLs {
   std::optional<double> start;                   // [s] example part, clip time (example only)
   std::optional<double> end;                     // [s]
   std::vector<ExampleConstraint> constraints;    // added to the action's own
-  bool loop = true;         // the example part repeats; else it holds its last pose
-  double halflife = 0.15;   // [s] >= 0, smoothing of x (SmoothLsWeights)
+  bool loop = true;        // the example part repeats; else it holds its last pose
+  double halflife = 0.15;  // [s] >= 0, smoothing of x (SmoothLsWeights)
   std::vector<anim::Segment> effectors = {anim::Segment::kHead, anim::Segment::kHandLeft,
                                           anim::Segment::kHandRight, anim::Segment::kFootLeft,
                                           anim::Segment::kFootRight};

@@ -95,7 +95,7 @@ class LiveWorld {
   std::optional<control::Simulation> sim_;
   std::vector<Transform> placements_;
   std::vector<Live> live_;
-  std::vector<std::optional<control::LsPolicy>> ls_;  // (ncharacters)
+  std::vector<std::optional<control::LsPolicy>> ls_;    // (ncharacters)
   std::optional<physics::KinematicState> live_target_;  // scratch for UpdateTarget
   std::vector<Push> pushes_;
   std::vector<LiveEvent> events_;
