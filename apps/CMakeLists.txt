@@ -9,7 +9,7 @@ target_link_libraries(tandem PRIVATE tandem::cipc)
 
 # tandem serve / perform: the live server and a streaming performer (Beast in cmd_perform only)
 if(TANDEM_BUILD_SERVER)
-  target_sources(tandem PRIVATE cmd_serve.cpp cmd_perform.cpp)
+  target_sources(tandem PRIVATE cmd_serve.cpp cmd_perform.cpp cipc_live.cpp)
   target_link_libraries(tandem PRIVATE tandem::server Boost::headers Threads::Threads)
   target_compile_definitions(tandem PRIVATE TANDEM_WITH_SERVER
                              TANDEM_VIEWER_DIR="${PROJECT_BINARY_DIR}/viewer/dist")

@@ -40,16 +40,6 @@ struct SynthArgs {
   bool quiet = false;
 };
 
-// What synthesis reads from model.json.
-struct ModelFile {
-  cipc::CipcReference reference;  // without the captured distance (that comes from the takes)
-  std::array<std::string, 2> take_names;
-  std::array<std::string, 2> take_paths;  // absolute, as analyze wrote them ("" if absent)
-  double total_mass = 70;
-  std::array<std::vector<cipc::Vec2>, 2> captured_com;
-  std::array<std::vector<cipc::Vec2>, 2> pendulum_com;
-};
-
 Error ModelError(const std::string& file, const std::string& where, const std::string& why) {
   return Error{.what = "cannot read the CIPC model", .where = file + ": " + where, .why = why};
 }
@@ -195,15 +185,17 @@ Result<ModelFile> ReadModelFile(const std::string& path) {
 
 // The take files: --takes, else the absolute paths in the model, else the names relative to the
 // model's folder, else relative to the working directory.
-Result<std::array<std::string, 2>> ResolveTakes(const SynthArgs& args, const ModelFile& m) {
+Result<std::array<std::string, 2>> ResolveTakes(const std::string& model,
+                                                const std::vector<std::string>& takes,
+                                                const ModelFile& m) {
   std::array<std::string, 2> out;
   for (int c = 0; c < 2; ++c) {
     std::vector<fs::path> tried;
-    if (!args.takes.empty()) {
-      tried.push_back(args.takes[c]);
+    if (!takes.empty()) {
+      tried.push_back(takes[c]);
     } else {
       if (!m.take_paths[c].empty()) tried.push_back(m.take_paths[c]);
-      tried.push_back(fs::path(args.model).parent_path() / m.take_names[c]);
+      tried.push_back(fs::path(model).parent_path() / m.take_names[c]);
       tried.push_back(m.take_names[c]);
     }
     for (const fs::path& p : tried) {
@@ -217,7 +209,7 @@ Result<std::array<std::string, 2>> ResolveTakes(const SynthArgs& args, const Mod
       std::string list;
       for (const fs::path& p : tried) list += (list.empty() ? "" : ", ") + p.string();
       return Error{.what = "cannot find the captured take",
-                   .where = fmt::format("{}: takes[{}]", args.model, c),
+                   .where = fmt::format("{}: takes[{}]", model, c),
                    .why = fmt::format("none of {} is a file; pass --takes A.bvh B.bvh", list)};
     }
   }
@@ -256,6 +248,38 @@ Status CheckTakesMatch(const ModelFile& m, const cipc::PairCapture& capture,
 
 std::string CsvNumber(double v) { return fmt::format("{:.6g}", v); }
 
+}  // namespace
+
+Result<CipcSession> LoadCipcSession(const std::string& model,
+                                    const std::vector<std::string>& takes) {
+  CipcSession out;
+  auto file = ReadModelFile(model);
+  if (!file) return file.error();
+  out.file = std::move(*file);
+  auto paths = ResolveTakes(model, takes, out.file);
+  if (!paths) return paths.error();
+  out.take_paths = *paths;
+  for (int c = 0; c < 2; ++c) {
+    auto clip = io::ReadBvh(out.take_paths[c]);
+    if (!clip) return clip.error();
+    out.clips[c] = std::move(*clip);
+  }
+  auto capture =
+      cipc::ExtractPairCapture(out.clips[0].motion, out.take_paths[0], out.clips[1].motion,
+                               out.take_paths[1], {.total_mass = out.file.total_mass});
+  if (!capture) return capture.error();
+  out.capture = std::move(*capture);
+  if (auto st = CheckTakesMatch(out.file, out.capture, out.take_paths); !st) return st.error();
+  out.reference = out.file.reference;
+  out.reference.captured_distance.resize(out.capture.num_frames);
+  for (int k = 0; k < out.capture.num_frames; ++k) {
+    out.reference.captured_distance[k] = (out.capture.com[1][k] - out.capture.com[0][k]).norm();
+  }
+  return out;
+}
+
+namespace {
+
 int RunSynth(const SynthArgs& args) {
   const bool progress = !args.quiet && !args.json && ::isatty(STDERR_FILENO);
   const bool stitch = args.baseline == "stitch";
@@ -263,27 +287,13 @@ int RunSynth(const SynthArgs& args) {
     return Fail(
         fmt::format("--baseline: \"{}\" is not a baseline (only \"stitch\")", args.baseline));
   }
-  auto file = ReadModelFile(args.model);
-  if (!file) return Fail(file.error().message());
-  auto paths = ResolveTakes(args, *file);
-  if (!paths) return Fail(paths.error().message());
-
-  std::array<io::BvhClip, 2> clips;
-  for (int c = 0; c < 2; ++c) {
-    auto clip = io::ReadBvh((*paths)[c]);
-    if (!clip) return Fail(clip.error().message());
-    clips[c] = std::move(*clip);
-  }
-  auto capture = cipc::ExtractPairCapture(clips[0].motion, (*paths)[0], clips[1].motion,
-                                          (*paths)[1], {.total_mass = file->total_mass});
-  if (!capture) return Fail(capture.error().message());
-  if (auto st = CheckTakesMatch(*file, *capture, *paths); !st) return Fail(st.error().message());
-
-  cipc::CipcReference reference = file->reference;
-  reference.captured_distance.resize(capture->num_frames);
-  for (int k = 0; k < capture->num_frames; ++k) {
-    reference.captured_distance[k] = (capture->com[1][k] - capture->com[0][k]).norm();
-  }
+  auto session = LoadCipcSession(args.model, args.takes);
+  if (!session) return Fail(session.error().message());
+  auto file = &session->file;
+  auto paths = &session->take_paths;
+  auto& clips = session->clips;
+  auto capture = &session->capture;
+  const cipc::CipcReference& reference = session->reference;
   const int n = capture->num_frames;
 
   const cipc::PlannerOptions options{.distance_offset = args.distance_offset,

@@ -1,10 +1,13 @@
-// tandem serve SCENE.toml [--port 8080] [--host 127.0.0.1] [--viewer DIR] [--quiet]
+// tandem serve SCENE.toml | --cipc MODEL.json [--takes A.bvh B.bvh] [--port 8080] [--host
+// 127.0.0.1]
+//   [--viewer DIR] [--quiet]
 #include <fmt/format.h>
 #include <signal.h>
 
 #include <cstdio>
 #include <ctime>
 
+#include "cipc_live.h"
 #include "commands.h"
 #include "scene_setup.h"
 #include "tandem/io/scene.h"
@@ -21,13 +24,32 @@ struct ServeArgs {
   double publish_rate = 60;
   bool paused = false;
   bool quiet = false;
+  std::string cipc;                // model.json: the live CIPC scene instead of a scene file
+  std::vector<std::string> takes;  // with cipc: the two takes, else the model's
 };
 
 int Serve(const ServeArgs& args) {
-  auto scene = io::ReadScene(args.scene);
-  if (!scene) return Fail(scene.error().message());
-  auto built = BuildSimulationSpec(*scene);
-  if (!built) return Fail(built.error().message());
+  if (args.scene.empty() == args.cipc.empty()) {
+    return Fail("tandem serve needs a scene file or --cipc MODEL.json (one of them)");
+  }
+  control::SimulationSpec simulation;
+  std::vector<Transform> placements;
+  std::shared_ptr<CipcDriver> driver;
+  if (!args.cipc.empty()) {
+    // the live CIPC scene: the two takes of the model, re-synthesized and steered
+    auto session = LoadCipcSession(args.cipc, args.takes);
+    if (!session) return Fail(session.error().message());
+    auto created = CipcDriver::Create(std::move(*session), &simulation, &placements);
+    if (!created) return Fail(created.error().message());
+    driver = std::move(*created);
+  } else {
+    auto scene = io::ReadScene(args.scene);
+    if (!scene) return Fail(scene.error().message());
+    auto built = BuildSimulationSpec(*scene);
+    if (!built) return Fail(built.error().message());
+    simulation = std::move(built->spec);
+    placements = std::move(built->placements);
+  }
 
   // SIGINT and SIGTERM are taken by this thread only (the server's threads inherit the mask)
   sigset_t signals;
@@ -36,13 +58,14 @@ int Serve(const ServeArgs& args) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  server::ServerSpec spec{.simulation = std::move(built->spec),
-                          .placements = std::move(built->placements),
+  server::ServerSpec spec{.simulation = std::move(simulation),
+                          .placements = std::move(placements),
                           .host = args.host,
                           .port = args.port,
                           .viewer_dir = args.viewer,
                           .publish_rate = args.publish_rate,
-                          .start_paused = args.paused};
+                          .start_paused = args.paused,
+                          .driver = driver};
   auto server = server::Server::Start(std::move(spec));
   if (!server) return Fail(server.error().message());
   std::printf("listening on %s\n", server->url().c_str());
@@ -79,7 +102,12 @@ CommandRunner AddServeCommand(CLI::App& app) {
   auto args = std::make_shared<ServeArgs>();
   CLI::App* cmd =
       app.add_subcommand("serve", "Run a scene in real time for performers and viewers");
-  cmd->add_option("scene", args->scene, "Scene file (TOML, docs/scene-format.md)")->required();
+  cmd->add_option("scene", args->scene, "Scene file (TOML, docs/scene-format.md)");
+  cmd->add_option("--cipc", args->cipc,
+                  "Instead of a scene: the live CIPC scene of a model.json from `tandem cipc "
+                  "analyze` (arrow keys in the viewer steer distance and turning)");
+  cmd->add_option("--takes", args->takes, "With --cipc: the two takes (default: the model's)")
+      ->expected(2);
   cmd->add_option("--host", args->host, "Address to bind (default 127.0.0.1: this machine only)");
   cmd->add_option("--port", args->port, "TCP port; 0 picks a free one (printed)")
       ->check(CLI::Range(0, 65535));

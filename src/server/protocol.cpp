@@ -319,6 +319,12 @@ Result<Command> ParseCommand(std::string_view text) {
     return Command(StepCommand{.steps = static_cast<int>(steps)});
   }
   if (t == "reset") return Command(ResetCommand{});
+  if (t == "steer") {
+    SteerCommand c;
+    if (auto s = num("distance", c.distance, -2, 2); !s) return s.error();
+    if (auto s = num("turn", c.turn, -2, 2); !s) return s.error();
+    return Command(c);
+  }
   if (t == "ping") {
     double id = 0;
     if (auto s = num("id", id, -1e15, 1e15); !s) return s.error();
@@ -326,7 +332,8 @@ Result<Command> ParseCommand(std::string_view text) {
   }
   return Error{
       std::string(what), "type",
-      fmt::format("unknown command \"{}\" (throw, push, set, pause, resume, step, reset, ping)",
+      fmt::format("unknown command \"{}\" (throw, push, set, pause, resume, step, reset, ping, "
+                  "steer)",
                   t)};
 }
 

@@ -686,8 +686,16 @@ void Server::Impl::SimLoop() {
         paused = p->paused;
       } else if (const auto* s = std::get_if<StepCommand>(&cmd)) {
         pending_steps += s->steps;
+      } else if (const auto* steer = std::get_if<SteerCommand>(&cmd)) {
+        if (spec.driver) {
+          spec.driver->Steer(*steer, *live);
+        } else {
+          Log("control command refused: steer needs a CIPC scene (tandem serve --cipc)");
+        }
       } else if (auto st = live->Apply(cmd); !st) {
         Log(fmt::format("control command refused: {}", st.error().message()));
+      } else if (spec.driver && std::holds_alternative<ResetCommand>(cmd)) {
+        spec.driver->Reset(*live);
       }
     }
     in_commands.clear();
@@ -697,6 +705,7 @@ void Server::Impl::SimLoop() {
     const bool stepped = paused && pending_steps > 0;
     const int n = paused ? std::exchange(pending_steps, 0) : now >= next ? 1 : 0;
     for (int k = 0; k < n; ++k) {
+      if (spec.driver) spec.driver->Advance(*live);
       live->Step();
       ++steps;
     }

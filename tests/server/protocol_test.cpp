@@ -142,6 +142,12 @@ TEST(Command, EveryKindParses) {
   EXPECT_FALSE(std::get<PauseCommand>(*ParseCommand(R"({"type":"resume"})")).paused);
   EXPECT_EQ(std::get<StepCommand>(*ParseCommand(R"({"type":"step","steps":5})")).steps, 5);
   EXPECT_TRUE(std::holds_alternative<ResetCommand>(*ParseCommand(R"({"type":"reset"})")));
+  const auto steer = std::get<SteerCommand>(*ParseCommand(R"({"type":"steer","distance":-0.1})"));
+  EXPECT_EQ(steer.distance, -0.1);
+  EXPECT_EQ(steer.turn, 0.0);
+  auto wild = ParseCommand(R"({"type":"steer","turn":5})");
+  ASSERT_FALSE(wild);
+  EXPECT_EQ(wild.error().where, "turn");
 }
 
 TEST(Command, BadFieldsAreNamed) {

@@ -8,10 +8,14 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "mocap_data.h"
+#include "ws_client.h"
 
 namespace {
 
@@ -107,6 +111,79 @@ TEST(ServeCli, BadSceneIsOneLine) {
   const std::string err = ReadUntil(c.err, "\n", 30);
   EXPECT_EQ(WaitExit(c.pid, 30), 1);
   EXPECT_NE(err.find("scene.toml"), std::string::npos) << err;
+}
+
+// Issue 6's live CIPC scene: `tandem serve --cipc model.json` re-synthesizes the salsa pair
+// frame by frame; a controller's steer command (the viewer's arrow keys) widens the desired
+// distance and the pair's spacing follows, against the same server unsteered.
+double MeanSpacing(const std::string& model, bool steer, double from, double to) {
+  using namespace std::chrono_literals;
+  using nlohmann::json;
+  Child c = Spawn({TANDEM_CLI_PATH, "serve", "--cipc", model, "--port", "0", "--quiet"});
+  EXPECT_GT(c.pid, 0);
+  const std::string out = ReadUntil(c.out, "\n", 120);
+  const std::string prefix = "listening on http://127.0.0.1:";
+  const auto at = out.find(prefix);
+  EXPECT_NE(at, std::string::npos) << out << ReadUntil(c.err, "\n", 1);
+  if (at == std::string::npos) return NAN;
+  const int port = std::atoi(out.c_str() + at + prefix.size());
+  tandem::testing::WsClient viewer, control;
+  EXPECT_TRUE(viewer.Connect(port, "/view"));
+  EXPECT_TRUE(viewer.SendText(R"({"type":"hello","protocol":1,"client":"test"})"));
+  const auto scene = viewer.ReadUntil("\"scene\"");
+  EXPECT_TRUE(scene && scene->find("\"a\"") != std::string::npos &&
+              scene->find("\"b\"") != std::string::npos);
+  if (steer) {
+    EXPECT_TRUE(control.Connect(port, "/control"));
+    EXPECT_TRUE(control.SendText(R"({"type":"hello","protocol":1})"));
+    EXPECT_TRUE(control.SendText(R"({"type":"steer","distance":0.5})"));
+  }
+  double sum = 0;
+  int count = 0;
+  bool steered = false;
+  for (int i = 0; i < 20000; ++i) {
+    const auto m = viewer.ReadUntil("\"state\"", 5000ms);
+    if (!m) break;
+    const json state = json::parse(*m);
+    steered = steered || m->find("distance offset +0.50 m") != std::string::npos;
+    const double t = state["time"].get<double>();
+    if (t > to) break;
+    if (t < from) continue;
+    const auto& a = state["characters"][0]["target"];
+    const auto& b = state["characters"][1]["target"];
+    sum += std::hypot(a[0].get<double>() - b[0].get<double>(),
+                      a[1].get<double>() - b[1].get<double>());
+    ++count;
+  }
+  EXPECT_EQ(steered, steer);
+  kill(c.pid, SIGTERM);
+  EXPECT_EQ(WaitExit(c.pid, 10), 0);
+  close(c.out);
+  close(c.err);
+  EXPECT_GT(count, 10);
+  return count ? sum / count : NAN;
+}
+
+TEST(ServeCli, CipcSceneSteersThePair) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("tandem_serve_cipc_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string model = (dir / "model.json").string();
+  const auto mocap = [](const char* name) { return (tandem::testing::MocapDir() / name).string(); };
+  Child analyze =
+      Spawn({TANDEM_CLI_PATH, "cipc", "analyze", mocap("cmu_60_10_salsa_take10_personA_scaled.bvh"),
+             mocap("cmu_61_10_salsa_take10_personB_scaled.bvh"), "-o", model, "--quiet"});
+  ASSERT_EQ(WaitExit(analyze.pid, 300), 0) << ReadUntil(analyze.err, "\n", 1);
+  close(analyze.out);
+  close(analyze.err);
+  // pelvis spacing over the same simulated window, 1.5 to 3 s after the steer
+  const double plain = MeanSpacing(model, false, 1.5, 3.0);
+  const double wider = MeanSpacing(model, true, 1.5, 3.0);
+  RecordProperty("spacing_plain_m", std::to_string(plain));
+  RecordProperty("spacing_steered_m", std::to_string(wider));
+  EXPECT_GT(wider - plain, 0.25) << plain << " -> " << wider;
+  fs::remove_all(dir);
 }
 
 }  // namespace

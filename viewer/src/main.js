@@ -296,6 +296,15 @@ const pushSelected = () => {
   send({ type: 'push', character: characterName(), body: bodyName(), force: [dir.x, dir.y, 0], duration: 0.1 });
 };
 $('push').onclick = pushSelected;
+// a CIPC scene (tandem serve --cipc): the arrow keys steer the pair, up/down the desired
+// distance (±0.1 m), left/right the turning rate (±0.1 rad/s); other scenes refuse the command
+const steps = { ArrowUp: [0.1, 0], ArrowDown: [-0.1, 0], ArrowLeft: [0, 0.1], ArrowRight: [0, -0.1] };
+window.addEventListener('keydown', (ev) => {
+  const step = steps[ev.key];
+  if (!step || ev.target.closest?.('input, select, textarea')) return;
+  ev.preventDefault();
+  send({ type: 'steer', distance: step[0], turn: step[1] });
+});
 const gains = () => {
   const kp = 10 ** Number($('kp').value), kq = 10 ** Number($('kq').value);
   $('kp_v').textContent = kp.toFixed(0);

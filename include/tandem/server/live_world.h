@@ -60,6 +60,11 @@ class LiveWorld {
   // Seq of the last performer frame in the target, or -1.
   std::int64_t live_seq(int character) const { return live_[character].seq; }
 
+  // An event for the viewers' log (a driver's steering, say), at the current time.
+  void Note(std::string kind, std::string who, std::string detail) {
+    events_.push_back({std::move(kind), time(), std::move(who), std::move(detail)});
+  }
+
   // Applies a checked control command; fails (naming the field) on unknown characters or bodies.
   // Pause, step and reset are the caller's loop's business except that reset rebuilds the world.
   Status Apply(const Command& command);

@@ -91,8 +91,14 @@ struct ResetCommand {};
 struct PingCommand {
   double id = 0;
 };
+// Steers the user-controlled character of a CIPC scene (`tandem serve --cipc`, the viewer's
+// arrow keys): its desired distance and turning rate change by these (paper 3, Section 6).
+struct SteerCommand {
+  double distance = 0;  // [m] added to the distance offset D, [-2, 2]
+  double turn = 0;      // [rad/s] added to the turn offset W, [-2, 2]
+};
 using Command = std::variant<ThrowCommand, PushCommand, SetCommand, PauseCommand, StepCommand,
-                             ResetCommand, PingCommand>;
+                             ResetCommand, PingCommand, SteerCommand>;
 
 Result<Command> ParseCommand(std::string_view text);
 

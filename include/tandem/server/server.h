@@ -26,8 +26,25 @@
 #include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
 #include "tandem/core/math.h"
+#include "tandem/server/protocol.h"
 
 namespace tandem::server {
+
+class LiveWorld;
+
+// A source of live poses the simulation thread runs (a CIPC scene: the coupled pendulums of
+// `tandem cipc`, steered from the viewer's arrow keys). Called on the simulation thread only.
+class LiveDriver {
+ public:
+  virtual ~LiveDriver() = default;
+  // Before every physics step: set the characters' live poses due by world.time()
+  // (LiveWorld::SetLivePose).
+  virtual void Advance(LiveWorld& world) = 0;
+  // A steer command from a controller.
+  virtual void Steer(const SteerCommand& command, LiveWorld& world) = 0;
+  // The world was rebuilt (a reset command): start over.
+  virtual void Reset(LiveWorld& world) = 0;
+};
 
 struct ServerSpec {
   control::SimulationSpec simulation;
@@ -46,6 +63,7 @@ struct ServerSpec {
   std::size_t send_queue_limit = 8;         // messages waiting per connection; oldest dropped
   std::size_t inbox_limit = 64;             // commands and frames waiting for the simulation
   bool start_paused = false;
+  std::shared_ptr<LiveDriver> driver;  // optional; steer commands are refused without one
   // one line per fault and per connection event; default: stderr
   std::function<void(std::string_view)> log;
 };
