@@ -165,8 +165,7 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
   f.character.assign(ne, 0);
   for (const LsConstraint& c : spec_.constraints) {
     if (f.example_time < c.start || f.example_time > c.end) continue;
-    const auto it = std::find(spec_.effectors.begin(), spec_.effectors.end(), c.effector);
-    f.character[it - spec_.effectors.begin()] = 1;
+    f.character[EffectorIndex(c.effector)] = 1;
   }
 
   // 3. x, smoothed (the first frame starts at its target: nothing to pop from)
@@ -201,9 +200,7 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
   std::vector<Transform> example_w;
   for (const LsConstraint& c : spec_.constraints) {
     if (f.example_time < c.start || f.example_time > c.end) continue;
-    const auto e = static_cast<std::size_t>(
-        std::find(spec_.effectors.begin(), spec_.effectors.end(), c.effector) -
-        spec_.effectors.begin());
+    const std::size_t e = EffectorIndex(c.effector);
     Vec3 goal;
     if (c.target_w) {
       goal = *c.target_w;
