@@ -1,5 +1,5 @@
 // tandem recognize train ACTIONS.toml -o MODEL.json
-// tandem recognize run MODEL.json PERFORMANCE.bvh [--json]
+// tandem recognize run MODEL.json PERFORMANCE.bvh [--json] [--scores SCORES.csv]
 // tandem recognize eval MODEL.json TEST.toml [--json]
 #include <fmt/format.h>
 
@@ -29,6 +29,7 @@ struct RecognizeArgs {
   std::string output;  // -o
   bool json = false;
   std::string method = "pca";  // eval and run: "pca" or "dtw" (the baseline)
+  std::string scores;          // run --scores: per-frame score ratios CSV to write
 };
 
 constexpr std::size_t kMaxModelBytes = std::size_t{256} << 20;
@@ -139,7 +140,31 @@ int RunPerformance(const RecognizeArgs& args) {
   if (!recognizer) return Fail(recognizer.error().message());
   auto track = LoadTrack(args.second, model->features, "");
   if (!track) return Fail(track.error().message());
-  const auto out = recognition::RecognizeTrack(*recognizer, *track);
+  std::vector<recognition::Recognition> out;
+  out.reserve(track->num_frames);
+  // per frame: what was recognized and every action's E_t / tau_k (< 1: under its threshold),
+  // so a user can see how close an action came where it was not recognized
+  std::string csv = "time,free,recognized";
+  for (const auto& a : model->actions) csv += "," + a.name;
+  csv += "\n";
+  recognizer->Reset();
+  for (int f = 0; f < track->num_frames; ++f) {
+    out.push_back(recognizer->Step(track->frame(f), track->free[f]));
+    if (args.scores.empty()) continue;
+    std::string free;  // the unconstrained effectors D, e.g. "head+hand_l+hand_r"
+    for (int e = 0; e < recognition::kNumEffectors; ++e) {
+      if (!(track->free[f] & (1u << e))) continue;
+      if (!free.empty()) free += "+";
+      free += recognition::EffectorName(static_cast<recognition::Effector>(e));
+    }
+    csv += fmt::format("{:.4f},{},{}", track->start_time + f / track->frame_rate, free,
+                       out.back().action >= 0 ? model->actions[out.back().action].name : "none");
+    for (double r : recognizer->score_ratios()) csv += fmt::format(",{:.4g}", r);
+    csv += "\n";
+  }
+  if (!args.scores.empty()) {
+    if (Status s = io::WriteFileAtomic(args.scores, csv); !s) return Fail(s.error().message());
+  }
   // the timeline: runs of frames with the same recognized action
   nlohmann::json events = nlohmann::json::array();
   for (int f = 0; f < track->num_frames;) {
@@ -301,6 +326,8 @@ CommandRunner AddRecognizeCommand(CLI::App& app) {
   run->add_option("model", args->input, "Model JSON from `recognize train`")->required();
   run->add_option("performance", args->second, "Performance BVH")->required();
   run->add_flag("--json", args->json, "Print machine-readable JSON");
+  run->add_option("--scores", args->scores,
+                  "Write every frame's E_t / tau per action (under 1: under threshold) as CSV");
   CLI::App* eval = cmd->add_subcommand("eval", "Score a recognizer on labelled segments");
   eval->add_option("model", args->input, "Model JSON from `recognize train`")->required();
   eval->add_option("test", args->second, "TEST.toml ([[segment]] clip, action, start, end)")

@@ -107,6 +107,42 @@ TEST_F(RecognizeCliTest, TrainRunEval) {
   EXPECT_EQ(figures["confusion"].size(), 3u);  // wave, raise, none
 }
 
+// --scores: one row per frame with every action's E_t / tau; the recognized action's is under 1
+// on the frames it is named (the hold only delays naming, it never names an action above 1)
+TEST_F(RecognizeCliTest, RunWritesPerFrameScores) {
+  TrainSmall();
+  const fs::path csv = dir_ / "scores.csv";
+  const CliRun run = Tandem("recognize run " + Quote((dir_ / "model.json").string()) + " " +
+                            Quote(Mocap("bandai2_wave-right-hand_active_001.bvh")) + " --json" +
+                            " --scores " + Quote(csv.string()));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto timeline = nlohmann::json::parse(run.out);
+  std::istringstream in(Slurp(csv));
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "time,free,recognized,wave,raise");
+  int rows = 0;
+  int named = 0;
+  double previous_time = -1;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 5u) << line;
+    const double time = std::stod(cells[0]);
+    EXPECT_GT(time, previous_time);
+    previous_time = time;
+    EXPECT_FALSE(cells[1].empty());  // standing: the head and hands at least are free
+    if (cells[2] != "none") {
+      ++named;
+      EXPECT_LT(std::stod(cells[2] == "wave" ? cells[3] : cells[4]), 1.0) << line;
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, timeline["frames"].get<int>());
+  EXPECT_GT(named, 0);
+}
+
 TEST_F(RecognizeCliTest, BadActionTomlNamesTheLine) {
   Write(dir_ / "a.toml", "[[action]]\nname = \"wave\"\nclip = \"x.bvh\"\nstrat = 1\n");
   CliRun r = Tandem("recognize train " + Quote((dir_ / "a.toml").string()) + " -o " +
