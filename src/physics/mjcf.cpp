@@ -189,6 +189,19 @@ std::string WorldXml(const WorldSpec& spec) {
   std::string excludes;
   for (const CharacterSpec& c : spec.characters) excludes += CharacterExcludesXml(c);
   if (!excludes.empty()) out += "  <contact>\n" + excludes + "  </contact>\n";
+  // grips: a ball joint between the body's anchor and the world (World::Create sets the world
+  // side to the target); solref's time constant is how fast a miss is corrected
+  if (!spec.grips.empty()) {
+    out += "  <equality>\n";
+    for (std::size_t g = 0; g < spec.grips.size(); ++g) {
+      const GripSpec& grip = spec.grips[g];
+      const CharacterSpec& c = spec.characters[grip.character];
+      out += fmt::format(
+          "    <connect name=\"grip/{}\" body1=\"{}/{}\" anchor=\"{}\" solref=\"{} 1\"/>\n", g,
+          c.name, c.body.bodies[grip.body].name, Vec(grip.anchor_l), Num(grip.time_constant));
+    }
+    out += "  </equality>\n";
+  }
   out += "</mujoco>\n";
   return out;
 }

@@ -139,6 +139,24 @@ Status ValidateSpec(const WorldSpec& spec) {
       if (!o.dynamic) return bad(where, "a static object cannot be launched");
     }
   }
+  for (std::size_t i = 0; i < spec.grips.size(); ++i) {
+    const GripSpec& g = spec.grips[i];
+    const std::string where = fmt::format("grips[{}]", i);
+    if (g.character < 0 || g.character >= static_cast<int>(spec.characters.size())) {
+      return bad(where, fmt::format("character {} is not in the world", g.character));
+    }
+    const int nbodies = spec.characters[g.character].body.num_bodies();
+    if (g.body < 0 || g.body >= nbodies) {
+      return bad(where, fmt::format("body {} is not one of the character's {}", g.body, nbodies));
+    }
+    if (!g.anchor_l.allFinite() || !g.target_w.allFinite()) {
+      return bad(where, "anchor and target must be finite");
+    }
+    if (!(g.time_constant >= 2 * spec.timestep) || !std::isfinite(g.time_constant)) {
+      return bad(where, fmt::format("time constant must be at least two timesteps ({} s), got {}",
+                                    2 * spec.timestep, g.time_constant));
+    }
+  }
   return {};
 }
 
@@ -151,6 +169,7 @@ struct World::Impl {
   std::unique_ptr<mjData, DataDeleter> data;
   std::vector<CharacterIds> characters;
   std::vector<ObjectIds> objects;
+  std::vector<int> grips;  // MuJoCo equality id of each grip
   // MuJoCo body id -> (character, body index); -1 for objects and the world
   std::vector<std::pair<int, int>> body_owner;
   std::vector<int> geom_object;  // MuJoCo geom id -> object index or -1
@@ -394,6 +413,17 @@ Result<World> World::Create(const WorldSpec& spec) {
     }
     impl->geom_object[ids.geom] = static_cast<int>(o);
     impl->objects.push_back(ids);
+  }
+  // grips: the compiler put the world-side anchor where the body's anchor is in the model's
+  // reference pose; the target replaces it (for a connect to the world, eq_data[3..5] is the
+  // anchor in world coordinates)
+  for (std::size_t g = 0; g < spec.grips.size(); ++g) {
+    const int id = mj_name2id(m, mjOBJ_EQUALITY, fmt::format("grip/{}", g).c_str());
+    if (id < 0)
+      return Error{"cannot build the world", fmt::format("grips[{}]", g), "missing in the model"};
+    impl->grips.push_back(id);
+    for (int k = 0; k < 3; ++k) m->eq_data[id * mjNEQDATA + 3 + k] = spec.grips[g].target_w[k];
+    m->eq_active[id] = spec.grips[g].active ? 1 : 0;
   }
   // initial object velocities
   for (std::size_t o = 0; o < spec.objects.size(); ++o) {
@@ -661,6 +691,38 @@ Vec3 World::ObjectVelocity(int o) const {
   const ObjectIds& ids = impl_->objects[o];
   if (ids.body < 0) return Vec3::Zero();
   return ToVec(impl_->d()->qvel + ids.dof);
+}
+
+void World::SetGrip(int grip, bool active, const Vec3& target_w) {
+  TANDEM_ASSERT(grip >= 0 && grip < static_cast<int>(impl_->grips.size()) && target_w.allFinite(),
+                "grip in range, target finite");
+  impl_->spec.grips[grip].target_w = target_w;
+  mjtNum* data = impl_->m()->eq_data + impl_->grips[grip] * mjNEQDATA;
+  for (int k = 0; k < 3; ++k) data[3 + k] = target_w[k];
+  SetGrip(grip, active);
+}
+
+void World::SetGrip(int grip, bool active) {
+  TANDEM_ASSERT(grip >= 0 && grip < static_cast<int>(impl_->grips.size()), "grip in range");
+  impl_->spec.grips[grip].active = active;
+  impl_->m()->eq_active[impl_->grips[grip]] = active ? 1 : 0;
+}
+
+bool World::grip_active(int grip) const {
+  TANDEM_ASSERT(grip >= 0 && grip < static_cast<int>(impl_->grips.size()), "grip in range");
+  return impl_->m()->eq_active[impl_->grips[grip]] != 0;
+}
+
+Vec3 World::GripPoint(int grip) const {
+  TANDEM_ASSERT(grip >= 0 && grip < static_cast<int>(impl_->grips.size()), "grip in range");
+  const GripSpec& g = impl_->spec.grips[grip];
+  const int body = impl_->characters[g.character].body[g.body];
+  const mjData* d = impl_->d();
+  return ToVec(d->xpos + 3 * body) + ToQuat(d->xquat + 4 * body) * g.anchor_l;
+}
+
+double World::GripError(int grip) const {
+  return (GripPoint(grip) - impl_->spec.grips[grip].target_w).norm();
 }
 
 Result<std::string> CharacterModelXml(const CharacterSpec& character) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <cstdio>
 
 #include "mocap_data.h"
 #include "tandem/anim/kinematics.h"
@@ -345,6 +346,78 @@ TEST(WorldTest, ThirtyTwoCharactersBuildAndStep) {
   for (int step = 0; step < 5; ++step) world->Step();
   for (const WorldEvent& e : world->TakeEvents()) ADD_FAILURE() << e.detail;
   EXPECT_TRUE(world->GetCharacterState(31).com.allFinite());
+}
+
+}  // namespace
+}  // namespace tandem::physics
+
+namespace tandem::physics {
+namespace {
+
+// A limp character held by one hand hangs from the grip: the hand stays where it took hold
+// while the body swings below it, and falls once it lets go.
+TEST(WorldTest, GripCarriesTheBodyAndLetsGo) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  const int hand = cap.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  ASSERT_GE(hand, 0);
+  WorldSpec spec = OneCharacter(cap.body);
+  // lift the standing pose 2 m and hold the left hand where it is then: hanging from a hand at
+  // hip height plus 2 m, with the arm up, the feet stay clear of the ground
+  KinematicState s = SampleKinematicState(cap.body, cap.motion, 0.5);
+  for (Transform& t : s.bodies_w) t.translation.z() += 2.0;
+  for (Vec3& v : s.linear_velocities_w) v.setZero();
+  for (Vec3& w : s.angular_velocities_w) w.setZero();
+  const Vec3 grip_w = s.bodies_w[hand].translation;
+  spec.grips.push_back(GripSpec{.character = 0, .body = hand, .target_w = grip_w});
+  auto world = World::Create(spec);
+  ASSERT_TRUE(world.ok()) << world.error().message();
+  EXPECT_NE(world->ModelXml().find("<connect name=\"grip/0\""), std::string::npos);
+  world->SetCharacterState(0, s);
+  double worst = 0, sum = 0;
+  for (int i = 0; i < 2000; ++i) {
+    world->Step();
+    worst = std::max(worst, world->GripError(0));
+    sum += world->GripError(0);
+  }
+  // 70 kg swinging on one hand through a constraint with a 5 ms time constant: millimetres,
+  // a centimetre or so at the bottom of the first drop
+  std::printf("grip error: mean %.2f mm, worst %.2f mm\n", sum / 2000 * 1e3, worst * 1e3);
+  EXPECT_LT(worst, 0.02) << "the hand slipped from the grip";
+  EXPECT_LT(sum / 2000, 0.005);
+  const CharacterState held = world->GetCharacterState(0);
+  // the body turned to hang under the hand: the centre of mass below the grip by about an arm
+  // and half a trunk, and nearly under it
+  const Vec3 below = grip_w - held.com;
+  EXPECT_GT(below.z(), 0.5);
+  EXPECT_LT(below.z(), 1.2);
+  EXPECT_LT(below.head<2>().norm(), 0.8) << "farther out than the body is long";
+  EXPECT_GT(held.bodies.bodies_w[0].translation.z(), 1.0) << "the body is down on the floor";
+
+  world->SetGrip(0, false);
+  EXPECT_FALSE(world->grip_active(0));
+  for (int i = 0; i < 500; ++i) world->Step();
+  EXPECT_GT(world->GripError(0), 0.5) << "let go, the body falls away from the bar";
+  // and it takes hold again at a new point
+  const Vec3 there = world->GripPoint(0);
+  world->SetGrip(0, true, there);
+  EXPECT_TRUE(world->grip_active(0));
+  for (int i = 0; i < 100; ++i) world->Step();
+  EXPECT_LT(world->GripError(0), 0.05);
+}
+
+TEST(WorldTest, RejectsBadGrips) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  WorldSpec spec = OneCharacter(cap.body);
+  spec.grips.push_back(GripSpec{.character = 1, .body = 0});
+  auto w = World::Create(spec);
+  ASSERT_FALSE(w.ok());
+  EXPECT_EQ(w.error().where, "grips[0]");
+  spec.grips[0] = GripSpec{.character = 0, .body = 99};
+  EXPECT_FALSE(World::Create(spec).ok());
+  spec.grips[0] = GripSpec{.character = 0, .body = 0, .time_constant = 0.001};
+  w = World::Create(spec);
+  ASSERT_FALSE(w.ok());
+  EXPECT_NE(w.error().why.find("two timesteps"), std::string::npos);
 }
 
 }  // namespace

@@ -62,12 +62,26 @@ struct ObjectSpec {
   std::vector<Launch> launches;  // applied when the world time reaches each
 };
 
+// A hand (or any body) holding on to a point fixed in the world: a bar, a ledge, a rope's end. A
+// ball-joint constraint (MuJoCo's `connect` equality) keeps the body's point `anchor_l` on
+// `target_w`, carrying the body's weight, and lets it turn freely about that point, as a grip
+// on a bar turns. It can be let go of and taken again while the world runs (World::SetGrip).
+struct GripSpec {
+  int character = 0;
+  int body = 0;                  // the gripping body (e.g. a hand) of that character
+  Vec3 anchor_l = Vec3::Zero();  // [m] the point that holds on, in the body's frame
+  Vec3 target_w = Vec3::Zero();  // [m] where it holds on, in the world
+  bool active = true;            // holding at the start
+  double time_constant = 0.005;  // [s] of the constraint's correction, >= 2 timesteps
+};
+
 struct WorldSpec {
   double timestep = 0.001;           // [s] physics step, > 0
   Vec3 gravity = Vec3(0, 0, -9.81);  // [m/s^2]
   double ground_friction = 1.0;      // sliding friction of the ground plane
   std::vector<CharacterSpec> characters;
   std::vector<ObjectSpec> objects;
+  std::vector<GripSpec> grips;
 };
 
 // Bodies' motion as the body model sees it: per body, the world transform of its frame and the
@@ -177,6 +191,14 @@ class World {
 
   Transform ObjectPose(int object) const;
   Vec3 ObjectVelocity(int object) const;
+
+  // Grips (WorldSpec::grips): take hold (at `target_w`) or let go, from the next step on.
+  void SetGrip(int grip, bool active, const Vec3& target_w);
+  void SetGrip(int grip, bool active);
+  bool grip_active(int grip) const;
+  // [m] where the grip's anchor is now, and how far from its target.
+  Vec3 GripPoint(int grip) const;
+  double GripError(int grip) const;
 
   // The generated MJCF of the whole world.
   const std::string& ModelXml() const;
