@@ -43,6 +43,9 @@ struct Recorded {
   int divergences = 0;
   int falls = 0;
   double ls_simulated_error_max = 0;  // [m] simulated effectors to their LS repair targets
+  // per grip: [m] largest and summed distance from its target while holding, steps held
+  std::vector<double> grip_error_max, grip_error_sum;
+  std::vector<long> grip_steps;
 };
 
 // What an LS character's policy did over its motion (docs/ls-control.md): the repair targets'
@@ -151,10 +154,7 @@ int RunScene(const RunArgs& args) {
       const std::vector<control::LsFrame>& lf = ls_frames[c];
       if (!lf.empty()) {
         const control::CharacterSetup& setup = sim->spec().characters[c];
-        const double d = setup.motion.duration();
-        double t = setup.start + sim->time();  // as control::Simulation samples the motion
-        if (setup.loop && d > 0) t = std::fmod(t, d);
-        t = std::clamp(t, 0.0, d);
+        const double t = sim->MotionTime(c, sim->time());
         const auto k = std::clamp<long>(std::lround(t * setup.motion.frame_rate), 0,
                                         static_cast<long>(lf.size()) - 1);
         if (!lf[k].targets.empty()) {
@@ -190,6 +190,16 @@ int RunScene(const RunArgs& args) {
       recorded[c].error_sum += m.tracking_error_mean;
       recorded[c].error_max = std::max(recorded[c].error_max, m.tracking_error_max);
       ++recorded[c].steps;
+      Recorded& r = recorded[c];
+      r.grip_error_max.resize(m.grip_errors.size(), 0.0);
+      r.grip_error_sum.resize(m.grip_errors.size(), 0.0);
+      r.grip_steps.resize(m.grip_errors.size(), 0);
+      for (std::size_t g = 0; g < m.grip_errors.size(); ++g) {
+        if (std::isnan(m.grip_errors[g])) continue;  // not holding
+        r.grip_error_max[g] = std::max(r.grip_error_max[g], m.grip_errors[g]);
+        r.grip_error_sum[g] += m.grip_errors[g];
+        ++r.grip_steps[g];
+      }
     }
     if (sim->time() + 0.5 * scene->timestep >= next_frame) {
       record_frame();
@@ -225,8 +235,22 @@ int RunScene(const RunArgs& args) {
       ls = LsSummary(sim->spec().characters[c], ls_frames[c]);
       ls["simulated_constraint_error_max_m"] = r.ls_simulated_error_max;
     }
+    // grips: how well the hand held on, and for how long
+    nlohmann::json grips = nlohmann::json::array();
+    const control::CharacterSetup& setup = sim->spec().characters[c];
+    for (std::size_t g = 0; g < setup.grips.size(); ++g) {
+      const long held = g < r.grip_steps.size() ? r.grip_steps[g] : 0;
+      grips.push_back({{"body", setup.body.bodies[setup.grips[g].body].name},
+                       {"target",
+                        {setup.grips[g].target_w.x(), setup.grips[g].target_w.y(),
+                         setup.grips[g].target_w.z()}},
+                       {"held_s", held * scene->timestep},
+                       {"error_mean_m", held > 0 ? r.grip_error_sum[g] / held : 0.0},
+                       {"error_max_m", held > 0 ? r.grip_error_max[g] : 0.0}});
+    }
     characters.push_back({{"name", name},
                           {"ls", ls},
+                          {"grips", grips},
                           {"tracking_error_mean_m", r.steps ? r.error_sum / r.steps : 0.0},
                           {"tracking_error_max_m", r.error_max},
                           {"fell", sim->metrics(c).has_fallen},

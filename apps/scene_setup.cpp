@@ -242,6 +242,22 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
       setup.motion = control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back());
       setup.ls = std::move(*ls);
     }
+    // grips: the segment's body holds on at its joint (a hand at the wrist)
+    for (std::size_t g = 0; g < c.grips.size(); ++g) {
+      const io::SceneGrip& grip = c.grips[g];
+      const int body = setup.body.segment_to_body[static_cast<int>(grip.segment)];
+      if (body < 0) {
+        return Error{"cannot set up the scene",
+                     fmt::format("character[{}].grip[{}]", spec.characters.size(), g),
+                     fmt::format("{} has no body for segment '{}'", c.name,
+                                 anim::SegmentName(grip.segment))};
+      }
+      setup.grips.push_back(
+          control::GripSetup{.body = body,
+                             .target_w = grip.target,
+                             .start = grip.start,
+                             .end = grip.end.value_or(std::numeric_limits<double>::infinity())});
+    }
     spec.characters.push_back(std::move(setup));
   }
   // objects and their launches; aimed ones are resolved by the simulation when due

@@ -111,6 +111,14 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
       }
     }
   }
+  // a body holding on to a grip is a support too: the bar carries the weight as the ground does
+  // (Eq. 8's k then counts from the hand, so a hanging character's legs are the most dynamic)
+  const auto& grips = world.spec().grips;
+  for (std::size_t g = 0; g < grips.size(); ++g) {
+    if (grips[g].character == c && world.grip_active(static_cast<int>(g))) {
+      supports_[grips[g].body] = true;
+    }
+  }
   hits_.Update(impulses_, dt);
   const auto gain_scale = hits_.gain_scale();
 

@@ -71,6 +71,19 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
         physics::CharacterSpec{.name = c.name, .body = c.body, .joint_damping = c.joint_damping});
   }
   ws.objects = spec.objects;
+  for (std::size_t c = 0; c < spec.characters.size(); ++c) {
+    for (const GripSetup& g : spec.characters[c].grips) {
+      if (!(g.start <= g.end)) {
+        return Error{"cannot set up the simulation", spec.characters[c].name,
+                     "a grip must start before it ends"};
+      }
+      ws.grips.push_back(physics::GripSpec{.character = static_cast<int>(c),
+                                           .body = g.body,
+                                           .anchor_l = g.anchor_l,
+                                           .target_w = g.target_w,
+                                           .active = g.start <= 0 && 0 < g.end});
+    }
+  }
   for (const AimedLaunch& a : spec.aimed_launches) {
     if (a.object < 0 || a.object >= static_cast<int>(ws.objects.size()) ||
         !ws.objects[a.object].dynamic || a.character < 0 ||
@@ -133,6 +146,15 @@ void Simulation::Step() {
     aimed_done_[i] = true;
     const int b = spec_.characters[a.character].body.segment_to_body[static_cast<int>(a.segment)];
     if (b >= 0) Throw(a.object, a.character, b, a.from, a.speed);
+  }
+
+  // grips take hold and let go on their schedule
+  for (int c = 0, g = 0; c < num_characters(); ++c) {
+    for (const GripSetup& grip : spec_.characters[c].grips) {
+      const bool holds = grip.start <= t_next && t_next < grip.end;
+      if (holds != world_.grip_active(g)) world_.SetGrip(g, holds);
+      ++g;
+    }
   }
 
   // the contacts of the last step (a launch above changes no contact)
@@ -229,6 +251,14 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   m.root_height = s.bodies.bodies_w[0].translation.z();
   m.target_root_height = target.bodies_w[0].translation.z();
   m.kinetic_energy = s.kinetic_energy;
+  int first_grip = 0;
+  for (int k = 0; k < c; ++k) first_grip += static_cast<int>(spec_.characters[k].grips.size());
+  m.grip_errors.resize(setup.grips.size());
+  for (std::size_t g = 0; g < setup.grips.size(); ++g) {
+    const int grip = first_grip + static_cast<int>(g);
+    m.grip_errors[g] = world_.grip_active(grip) ? world_.GripError(grip)
+                                                : std::numeric_limits<double>::quiet_NaN();
+  }
   m.contacts = static_cast<int>(std::count_if(
       contacts.begin(), contacts.end(), [&](const auto& k) { return InvolvesCharacter(k, c); }));
   if (controllers_[c]) {

@@ -27,9 +27,10 @@ using Keys = std::span<const std::string_view>;
 // The keys of each table, in the order docs/scene-format.md lists them.
 constexpr std::string_view kSceneKeys[] = {"duration",    "timestep",  "gravity", "ground_friction",
                                            "output_rate", "character", "object"};
-constexpr std::string_view kCharacterKeys[] = {"name",   "motion",     "start", "loop",
-                                               "offset", "yaw",        "mass",  "mapping",
-                                               "scale",  "controller", "kd",    "ls"};
+constexpr std::string_view kCharacterKeys[] = {"name", "motion", "start",   "loop",  "offset",
+                                               "yaw",  "mass",   "mapping", "scale", "controller",
+                                               "kd",   "ls",     "grip"};
+constexpr std::string_view kGripKeys[] = {"segment", "target", "start", "end"};
 constexpr std::string_view kLsKeys[] = {"actions",
                                         "action",
                                         "example",
@@ -557,6 +558,38 @@ Status ReadCharacter(const Locator& locator, const toml::table& table, std::stri
   if (*ls) {
     c->ls.emplace();
     if (Status s = ReadLs(locator, **ls, t.PathOf("ls"), scene_file, &*c->ls); !s) return s;
+  }
+  auto grips = t.Tables("grip");
+  if (!grips) return grips.error();
+  if (!grips->empty() && c->controller == SceneController::kKinematic) {
+    return t.At(*t.Find("grip"),
+                fmt::format("{} needs a simulated character (controller \"kd\" or \"ragdoll\"): a "
+                            "kinematic one follows its motion and cannot hang from anything",
+                            t.PathOf("grip")));
+  }
+  for (std::size_t i = 0; i < grips->size(); ++i) {
+    const TableReader g(locator, *(*grips)[i], fmt::format("{}[{}]", t.PathOf("grip"), i));
+    if (Status s = g.CheckKeys(kGripKeys); !s) return s;
+    SceneGrip grip;
+    for (const char* key : {"segment", "target"}) {
+      if (!g.Has(key)) return g.AtTable(fmt::format("{} is required", g.PathOf(key)));
+    }
+    std::string segment;
+    if (Status s = g.Text("segment", &segment); !s) return s;
+    const auto seg = anim::SegmentFromName(segment);
+    if (!seg) {
+      return g.At(*g.Find("segment"), fmt::format("{} has unknown segment '{}' (known: {})",
+                                                  g.PathOf("segment"), segment, SegmentNames()));
+    }
+    grip.segment = *seg;
+    if (Status s = g.Vector("target", kAnyNumber, &grip.target); !s) return s;
+    if (Status s = g.Number("start", kNonNegative, &grip.start); !s) return s;
+    if (Status s = g.Number("end", kNonNegative, &grip.end); !s) return s;
+    if (grip.end && *grip.end < grip.start) {
+      return g.At(*g.Find("end"), fmt::format("{} is before {} ({} < {} s)", g.PathOf("end"),
+                                              g.PathOf("start"), *grip.end, grip.start));
+    }
+    c->grips.push_back(grip);
   }
   return {};
 }

@@ -23,14 +23,6 @@ std::string ScriptSafe(std::string_view text) {
   return out;
 }
 
-// the motion time control::Simulation samples at simulation time t
-double MotionTime(const control::CharacterSetup& setup, double t) {
-  const double duration = setup.motion.duration();
-  double m = setup.start + t;
-  if (setup.loop && duration > 0) m = std::fmod(m, duration);
-  return std::clamp(m, 0.0, duration);
-}
-
 }  // namespace
 
 ReplayRecorder::ReplayRecorder(const control::Simulation& sim, double frame_rate)
@@ -46,7 +38,7 @@ void ReplayRecorder::Record(const control::Simulation& sim,
     const control::CharacterSetup& setup = spec.characters[c];
     states.push_back(sim.world().GetCharacterState(c));
     targets.push_back(
-        physics::SampleKinematicState(setup.body, setup.motion, MotionTime(setup, sim.time())));
+        physics::SampleKinematicState(setup.body, setup.motion, sim.MotionTime(c, sim.time())));
   }
   for (int c = 0; c < sim.num_characters(); ++c) {
     const control::CharacterSetup& setup = spec.characters[c];

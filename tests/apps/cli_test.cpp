@@ -3,10 +3,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_run.h"
 #include "mocap_data.h"
@@ -172,6 +176,60 @@ TEST_F(CliTest, HangScenarioKeepsTheGripOnTheBar) {
       EXPECT_EQ(ls["x"][arm]["max"].get<double>(), 0.0) << arm << " " << performer;
     }
   }
+}
+
+// The physically hanging character (examples/hang_physical.toml): the grip carries the body, the
+// KD weights count from the gripping hand, and a ball swings the body on the grip.
+TEST_F(CliTest, PhysicalHangHoldsTheBarAndSwingsWhenHit) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "hang_physical.toml";
+  const CliRun r =
+      Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& c = j["characters"][0];
+  EXPECT_FALSE(c["fell"].get<bool>());
+  EXPECT_EQ(c["divergences"].get<int>(), 0);
+  ASSERT_EQ(c["grips"].size(), 1u) << r.out;
+  const auto& grip = c["grips"][0];
+  EXPECT_EQ(grip["body"], "hand_l");
+  EXPECT_NEAR(grip["held_s"].get<double>(), j["sim_time_s"].get<double>(), 0.01);
+  EXPECT_LT(grip["error_max_m"].get<double>(), 0.01) << "the wrist left the bar";
+  EXPECT_LT(c["ls"]["simulated_constraint_error_max_m"].get<double>(), 0.01);
+
+  // metrics.csv: y per body, the root's height, the pelvis's tracking error over time
+  std::ifstream in(dir_ / "metrics.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  std::vector<std::string> header;
+  {
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) header.push_back(cell);
+  }
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t time = column("time_s"), root = column("hanger.root_height_m"),
+                    y_foot = column("hanger.y.foot_l"), y_hand = column("hanger.y.hand_l"),
+                    pelvis = column("hanger.error_m.pelvis");
+  double before_hit = 0, after_hit = 0, lowest_root = 1e9, largest_leg_y = 0, lowest_hand_y = 1;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
+    const double t = v[time];
+    if (t < 0.1) continue;  // the first frames: the weights ramp from their start
+    lowest_root = std::min(lowest_root, v[root]);
+    largest_leg_y = std::max(largest_leg_y, v[y_foot]);
+    if (t < 3.0) lowest_hand_y = std::min(lowest_hand_y, v[y_hand]);
+    if (t >= 2.0 && t < 3.0) before_hit = std::max(before_hit, v[pelvis]);
+    if (t >= 3.1 && t < 4.0) after_hit = std::max(after_hit, v[pelvis]);
+  }
+  EXPECT_GT(lowest_root, 1.0) << "the body sank toward the floor";
+  EXPECT_LT(largest_leg_y, 0.01) << "the legs, seven bodies from the grip, should be dynamic";
+  EXPECT_GT(lowest_hand_y, 0.99) << "the gripping hand is the support (y = 1)";
+  EXPECT_GT(after_hit, 1.5 * before_hit) << "the ball did not swing the body";
 }
 
 TEST_F(CliTest, HangScenarioErrorsNameTheTable) {

@@ -323,6 +323,43 @@ TEST(SceneTest, HitResponseKeys) {
   EXPECT_EQ(bad.error().line, 5);
 }
 
+TEST(SceneTest, GripsOfASimulatedCharacter) {
+  const std::string head = "[[character]]\nname = \"a\"\nmotion = \"m.bvh\"\n";
+  auto parsed = ParseScene(head +
+                               "[[character.grip]]\nsegment = \"hand_l\"\ntarget = [0, 0.5, 2.2]\n"
+                               "[[character.grip]]\nsegment = \"hand_r\"\ntarget = [0, -0.5, 2.2]\n"
+                               "start = 1.0\nend = 2.5\n",
+                           kSceneFile);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message();
+  const auto& grips = parsed->characters[0].grips;
+  ASSERT_EQ(grips.size(), 2u);
+  EXPECT_EQ(grips[0].segment, anim::Segment::kHandLeft);
+  EXPECT_EQ(grips[0].target, Vec3(0, 0.5, 2.2));
+  EXPECT_EQ(grips[0].start, 0);
+  EXPECT_FALSE(grips[0].end);
+  EXPECT_EQ(grips[1].segment, anim::Segment::kHandRight);
+  EXPECT_EQ(grips[1].start, 1.0);
+  EXPECT_EQ(grips[1].end, 2.5);
+
+  const auto expect = [&](const std::string& text, const std::string& part, int line) {
+    auto bad = ParseScene(text, kSceneFile);
+    ASSERT_FALSE(bad.ok()) << text;
+    EXPECT_NE(bad.error().message().find(part), std::string::npos) << bad.error().message();
+    EXPECT_EQ(bad.error().line, line) << bad.error().message();
+  };
+  expect(head + "[[character.grip]]\nsegment = \"paw\"\ntarget = [0, 0, 2]\n",
+         "character[0].grip[0].segment has unknown segment 'paw'", 5);
+  expect(head + "[[character.grip]]\nsegment = \"hand_l\"\n",
+         "character[0].grip[0].target is required", 4);
+  expect(
+      head + "[[character.grip]]\nsegment = \"hand_l\"\ntarget = [0, 0, 2]\nstart = 2\nend = 1\n",
+      "character[0].grip[0].end is before", 8);
+  expect(head +
+             "controller = \"kinematic\"\n[[character.grip]]\nsegment = \"hand_l\"\n"
+             "target = [0, 0, 2]\n",
+         "needs a simulated character", 5);
+}
+
 TEST(SceneTest, AimedLaunchDefaults) {
   auto parsed = ParseScene(
       "[[character]]\nname = \"a\"\nmotion = \"m.bvh\"\n"

@@ -8,6 +8,7 @@
 //   sim->metrics(0).tracking_error_mean;
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -25,6 +26,15 @@ namespace tandem::control {
 
 enum class ControllerKind { kKd, kKinematic, kRagdoll };
 
+// A body of the character holding on to a world point (physics::GripSpec) over a time window.
+struct GripSetup {
+  int body = 0;                  // body index (a hand)
+  Vec3 anchor_l = Vec3::Zero();  // [m] the point that holds on, in the body's frame
+  Vec3 target_w = Vec3::Zero();  // [m] where, in the world
+  double start = 0;              // [s] takes hold (simulation time)
+  double end = std::numeric_limits<double>::infinity();  // [s] lets go
+};
+
 struct CharacterSetup {
   std::string name;
   anim::Motion motion;  // the target, placed in the world (see PlaceMotion)
@@ -37,6 +47,7 @@ struct CharacterSetup {
   // an LS policy: `motion` is then already the composed and repaired motion; a live server
   // runs the policy on each performer frame (server/live_world.h)
   std::optional<LsPolicySpec> ls;
+  std::vector<GripSetup> grips;  // a dynamic character hanging from a bar (kd or ragdoll)
 };
 
 // A launch aimed at a character's body, resolved when it is due.
@@ -72,6 +83,8 @@ struct CharacterMetrics {
   std::vector<double> body_errors;  // (nbodies) [m] |com - target com| per body
   bool fallen = false;              // the pelvis is below 0.5 m while the target's is not
   bool has_fallen = false;          // fallen at any step so far
+  // (ngrips of the character) [m] each grip's distance from its target while it holds, else NaN
+  std::vector<double> grip_errors;
 };
 
 struct SimulationEvent {
@@ -118,10 +131,12 @@ class Simulation {
   anim::Pose SimulatedPose(int character) const;
   anim::Pose TargetPose(int character) const;
   std::vector<SimulationEvent> TakeEvents();
+  // [s] the time in the character's motion its target is sampled at, at simulation time t:
+  // start + t, looped or held at the ends
+  double MotionTime(int character, double t) const;
 
  private:
   Simulation(SimulationSpec spec, physics::World world);
-  double MotionTime(int character, double t) const;
   void Measure(int character, std::span<const physics::Contact> contacts);
 
   SimulationSpec spec_;

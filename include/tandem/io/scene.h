@@ -74,6 +74,14 @@ struct SceneLs {
   int repair_iterations = 60;    // >= 1, IK iterations per frame
 };
 
+// A body holding on to a world point over a time window ([[character.grip]]): a hand on a bar.
+struct SceneGrip {
+  anim::Segment segment = anim::Segment::kHandLeft;
+  Vec3 target = Vec3::Zero();  // [m] world point the segment's joint (a wrist) holds on to
+  double start = 0;            // [s] scene time it takes hold
+  std::optional<double> end;   // [s] lets go; unset: holds to the end
+};
+
 struct SceneCharacter {
   std::string name;              // unique; the first is the scene's main character
   std::filesystem::path motion;  // BVH, resolved against the scene file's folder
@@ -86,7 +94,8 @@ struct SceneCharacter {
   std::optional<double> scale;                   // [m per BVH unit], unset: detect
   SceneController controller = SceneController::kKd;
   SceneKd kd;
-  std::optional<SceneLs> ls;  // [character.ls]
+  std::optional<SceneLs> ls;     // [character.ls]
+  std::vector<SceneGrip> grips;  // [[character.grip]], kd and ragdoll characters only
 };
 
 // A launch at `time`: either absolute (`position`, `velocity`) or aimed at a character's body
