@@ -17,11 +17,10 @@ Result<std::shared_ptr<CipcDriver>> CipcDriver::Create(CipcSession session,
                                                        control::SimulationSpec* spec,
                                                        std::vector<Transform>* placements) {
   std::shared_ptr<CipcDriver> driver(new CipcDriver(std::move(session)));
-  const cipc::MappingOptions mapping{.total_mass = driver->session_.file.total_mass};
   const char* names[] = {"a", "b"};
   for (int c = 0; c < 2; ++c) {
     auto ch = cipc::PrepareCharacter(driver->session_.clips[c].motion,
-                                     driver->session_.take_paths[c], mapping);
+                                     driver->session_.take_paths[c], driver->mapping_);
     if (!ch) return ch.error();
     driver->characters_[c] = std::move(*ch);
     // the simulated character: the take itself (until the first live frame), on the floor
@@ -47,13 +46,20 @@ Status CipcDriver::Restart() {
   if (!planner) return planner.error();
   replay_.emplace(std::move(*replay));
   planner_.emplace(std::move(*planner));
-  const cipc::MappingOptions mapping{.total_mass = session_.file.total_mass};
   mappers_.clear();
   for (int c = 0; c < 2; ++c) {
-    mappers_.emplace_back(*characters_[c], cipc::MappingMode::kFootsteps, mapping);
+    mappers_.emplace_back(*characters_[c], cipc::MappingMode::kFootsteps, mapping_);
   }
   frame_ = -1;
   return {};
+}
+
+void CipcDriver::RestartOrNote(server::LiveWorld& world) {
+  stalled_ = false;
+  if (auto st = Restart(); !st) {
+    stalled_ = true;
+    world.Note("cipc", "", "cannot start the take again: " + st.error().message());
+  }
 }
 
 void CipcDriver::Advance(server::LiveWorld& world) {
@@ -62,12 +68,12 @@ void CipcDriver::Advance(server::LiveWorld& world) {
   // every capture frame due by now is planned and mapped in order (the mapper's footsteps need
   // each frame); the last one becomes the live pose
   const int due = static_cast<int>(std::floor((world.time() - start_time_) * rate + 1e-9));
-  if (due <= frame_) return;
+  if (stalled_ || due <= frame_) return;
   std::array<cipc::MappedFrame, 2> mapped;
   while (frame_ < due) {
     if (frame_ + 1 >= n) {
       // the take is over: start again, offsets kept
-      if (auto st = Restart(); !st) return;
+      RestartOrNote(world);
       start_time_ = world.time();
       world.Note("cipc", "", "end of the take; the pendulums start again");
       return;
@@ -104,7 +110,7 @@ void CipcDriver::Reset(server::LiveWorld& world) {
   distance_offset_ = 0;
   turn_offset_ = 0;
   start_time_ = world.time();
-  (void)Restart();
+  RestartOrNote(world);
 }
 
 }  // namespace tandem::apps

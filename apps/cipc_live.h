@@ -37,10 +37,15 @@ class CipcDriver final : public server::LiveDriver {
   const cipc::PlannedFrame& planned() const { return planner_->current(); }
 
  private:
-  explicit CipcDriver(CipcSession session) : session_(std::move(session)) {}
+  explicit CipcDriver(CipcSession session)
+      : session_(std::move(session)), mapping_{.total_mass = session_.file.total_mass} {}
   Status Restart();
+  // Restart, and a failure (none is expected: the same planners were built at Create) in the
+  // world's event log rather than lost; the characters then hold their last poses until a reset
+  void RestartOrNote(server::LiveWorld& world);
 
   CipcSession session_;
+  cipc::MappingOptions mapping_;  // both characters' (the model's total mass)
   std::array<std::optional<cipc::CapturedCharacter>, 2> characters_;
   std::optional<cipc::InteractionPlanner> replay_;   // the reference pendulums (no edits)
   std::optional<cipc::InteractionPlanner> planner_;  // the steered ones
@@ -50,6 +55,7 @@ class CipcDriver final : public server::LiveDriver {
   int frame_ = -1;              // capture frame last set as the live pose
   double start_time_ = 0;       // [s] world time of frame 0
   std::uint32_t seq_ = 0;
+  bool stalled_ = false;  // a restart failed
 };
 
 }  // namespace tandem::apps

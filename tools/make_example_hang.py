@@ -15,9 +15,7 @@ Run: python3 tools/make_example_hang.py stand > examples/stand_wave.bvh
 import math
 import sys
 
-from make_example_walk import JOINTS, hierarchy, smoothstep
-
-FPS = 30
+from make_example_walk import JOINTS, bvh_text, smoothstep
 
 
 def rest():
@@ -67,18 +65,7 @@ def main():
     if which not in ("stand", "hang"):
         sys.exit("usage: make_example_hang.py stand|hang")
     pose, seconds = (stand_wave, 6.0) if which == "stand" else (hang_swing, 4.0)
-    out = ["HIERARCHY"]
-    hierarchy(JOINTS[0], 0, out)
-    frames = int(seconds * FPS) + 1
-    out += ["MOTION", f"Frames: {frames}", f"Frame Time: {1.0 / FPS:.7f}"]
-    for f in range(frames):
-        root, angles = pose(f / FPS)
-        values = list(root)
-        for name, _, _ in JOINTS:
-            values += angles[name]
-        values[1] -= JOINTS[0][2][1]  # root channels add to the root OFFSET
-        out.append(" ".join(f"{v:.4f}" for v in values))
-    print("\n".join(out))
+    print(bvh_text(pose, seconds))
 
 
 if __name__ == "__main__":

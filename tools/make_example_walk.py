@@ -101,20 +101,25 @@ def pose(t):
     return root, angles
 
 
-def main():
+def bvh_text(pose_at, seconds):
+    """The BVH of this skeleton playing pose_at(t) -> (root position, angles) for `seconds`."""
     out = ["HIERARCHY"]
     hierarchy(JOINTS[0], 0, out)
-    frames = int(SECONDS * FPS) + 1
+    frames = int(seconds * FPS) + 1
     out += ["MOTION", f"Frames: {frames}", f"Frame Time: {1.0 / FPS:.7f}"]
     for f in range(frames):
-        root, angles = pose(f / FPS)
+        root, angles = pose_at(f / FPS)
         values = list(root)
         for name, _, _ in JOINTS:
             values += angles[name]
         # root position channels add to the root OFFSET: write the motion relative to it
         values[1] -= JOINTS[0][2][1]
         out.append(" ".join(f"{v:.4f}" for v in values))
-    print("\n".join(out))
+    return "\n".join(out)
+
+
+def main():
+    print(bvh_text(pose, SECONDS))
 
 
 if __name__ == "__main__":

@@ -113,6 +113,18 @@ TEST(ServeCli, BadSceneIsOneLine) {
   EXPECT_NE(err.find("scene.toml"), std::string::npos) << err;
 }
 
+// Neither a scene nor --cipc, or both: one line saying what serve needs.
+TEST(ServeCli, NeedsASceneOrACipcModel) {
+  for (std::vector<std::string> args :
+       {std::vector<std::string>{TANDEM_CLI_PATH, "serve", "--port", "0"},
+        {TANDEM_CLI_PATH, "serve", "scene.toml", "--cipc", "model.json", "--port", "0"}}) {
+    Child c = Spawn(args);
+    const std::string err = ReadUntil(c.err, "\n", 30);
+    EXPECT_EQ(WaitExit(c.pid, 30), 1);
+    EXPECT_NE(err.find("needs a scene file or --cipc MODEL.json"), std::string::npos) << err;
+  }
+}
+
 // Issue 6's live CIPC scene: `tandem serve --cipc model.json` re-synthesizes the salsa pair
 // frame by frame; a controller's steer command (the viewer's arrow keys) widens the desired
 // distance and the pair's spacing follows, against the same server unsteered.
