@@ -39,9 +39,10 @@ Transform BodyHeadingFrame(const Vec3& pelvis_w, const Vec3& thigh_left_w,
 // [m] H: the body's standing height from its bone lengths, so it does not depend on the posture
 // of any frame or on how a rig's rest pose stands: thigh + shank (hip to ankle, mean of both legs)
 // plus pelvis to neck, over 0.82 (that sum is about 82 % of stature; anthropometric tables put the
-// ankle at 4 % and the neck base at 86 % of stature). Measured at the first frame.
-double BodyHeight(const anim::BodyModel& body, const anim::Motion& motion) {
-  const std::vector<Transform> world = anim::ForwardKinematics(motion.skeleton, motion.frame(0));
+// ankle at 4 % and the neck base at 86 % of stature). Measured in one pose (a clip's first frame).
+double BodyHeight(const anim::BodyModel& body, const anim::Skeleton& skeleton,
+                  const anim::Pose& pose) {
+  const std::vector<Transform> world = anim::ForwardKinematics(skeleton, pose);
   const auto at = [&](anim::Segment s) { return world[body.body(s).joint].translation; };
   using anim::Segment;
   const double leg_l = (at(Segment::kShankLeft) - at(Segment::kThighLeft)).norm() +
@@ -74,6 +75,131 @@ bool FeatureOptions::Validate() const {
   return frame_rate > 0 && velocity_scale > 0 && contacts.Validate();
 }
 
+Result<FeatureStream> FeatureStream::Create(const anim::Skeleton& skeleton,
+                                            const anim::Pose& reference,
+                                            const FeatureOptions& options,
+                                            std::optional<double> floor, std::string_view source) {
+  TANDEM_ASSERT(options.Validate(), "invalid FeatureOptions");
+  TANDEM_ASSERT(reference.num_joints() == skeleton.num_joints(), "reference is a skeleton pose");
+  const std::string what = "cannot compute recognition features";
+  // the effectors, found by the body model's structural mapping (any rig naming)
+  auto body = anim::BuildBodyModel(skeleton, anim::ForwardKinematics(skeleton, reference));
+  if (!body) {
+    return Error{what, std::string(source),
+                 "the skeleton lacks the end effectors recognition needs (head, two hands, two "
+                 "feet): " +
+                     body.error().why};
+  }
+  const double height = BodyHeight(*body, skeleton, reference);
+  if (!(height > 0.1)) {
+    return Error{what, std::string(source),
+                 "the skeleton's height is " + std::to_string(height) +
+                     " m; features are divided by it and need at least 0.1 m"};
+  }
+  FeatureStream s;
+  s.options_ = options;
+  s.body_ = std::move(*body);
+  s.skeleton_ = skeleton;
+  s.height_ = height;
+  s.floor_given_ = floor.has_value();
+  s.floor_ = floor.value_or(0.0);
+  for (int e = 0; e < kNumEffectors; ++e) {
+    s.effector_bodies_[e] = s.body_.segment_to_body[static_cast<int>(kEffectorSegments[e])];
+  }
+  s.pelvis_ = s.body_.body(anim::Segment::kPelvis).joint;
+  s.thigh_l_ = s.body_.body(anim::Segment::kThighLeft).joint;
+  s.thigh_r_ = s.body_.body(anim::Segment::kThighRight).joint;
+  s.world_.resize(skeleton.num_joints());
+  s.Reset();
+  return s;
+}
+
+void FeatureStream::Reset() {
+  started_ = false;
+  contact_.fill(false);
+  have_pose_ = false;
+  next_frame_ = 0;
+  if (!floor_given_) floor_ = 0;
+}
+
+const FeatureFrame& FeatureStream::Next(std::span<const Vec3> translations,
+                                        std::span<const Quat> rotations, double t) {
+  anim::ForwardKinematics(skeleton_, translations, rotations, world_);
+  if (!started_ && !floor_given_) {
+    // no clip to estimate the floor from: the performer starts standing on it
+    floor_ = std::min(anim::LowestPoint(body_.body(anim::Segment::kFootLeft),
+                                        world_[body_.body(anim::Segment::kFootLeft).joint]),
+                      anim::LowestPoint(body_.body(anim::Segment::kFootRight),
+                                        world_[body_.body(anim::Segment::kFootRight).joint]));
+  }
+  const Transform heading =
+      BodyHeadingFrame(world_[pelvis_].translation, world_[thigh_l_].translation,
+                       world_[thigh_r_].translation, floor_);
+  const Transform to_heading = heading.Inverse();
+  const double fps = options_.frame_rate;
+  frame_.time = t;
+  frame_.free = 0;
+  for (int e = 0; e < kNumEffectors; ++e) {
+    const anim::Body& b = body_.bodies[effector_bodies_[e]];
+    const Vec3 p_w = world_[b.joint].translation;
+    const Vec3 p_h = to_heading.Apply(p_w);
+    // causal (backward) differences, so a live stream sees the same features as a file; the
+    // first frame has no previous one (ComputeFeatures gives it frame 1's)
+    const Vec3 v_h = started_ ? Vec3((p_h - previous_h_[e]) * fps) : Vec3::Zero();
+    const double speed = started_ ? (p_w - previous_w_[e]).norm() * fps : 0.0;
+    // contact (the effector's lowest geometry point near the floor and slow): D_t excludes it
+    const double lowest = anim::LowestPoint(b, world_[b.joint]) - floor_;
+    contact_[e] = anim::UpdateContact(options_.contacts, contact_[e], lowest, speed);
+    if (!contact_[e]) frame_.free |= MaskOf(static_cast<Effector>(e));
+    const Vec3 x = p_h / height_;
+    const Vec3 v = v_h / height_ * options_.velocity_scale;
+    for (int i = 0; i < 3; ++i) {
+      frame_.w[e * kValuesPerEffector + i] = x[i];
+      frame_.w[e * kValuesPerEffector + 3 + i] = v[i];
+    }
+    previous_w_[e] = p_w;
+    previous_h_[e] = p_h;
+  }
+  started_ = true;
+  return frame_;
+}
+
+std::span<const FeatureFrame> FeatureStream::Push(const anim::Pose& pose, double t) {
+  TANDEM_ASSERT(pose.num_joints() == skeleton_.num_joints(), "a pose of the stream's skeleton");
+  due_.clear();
+  const double period = 1.0 / options_.frame_rate;
+  if (!have_pose_) {
+    due_.push_back(Next(pose.translations, pose.rotations, t));
+    start_time_ = t;
+    next_frame_ = 1;
+  } else {
+    TANDEM_ASSERT(t >= pose_time_, "poses in time order");
+    // every feature time up to t, interpolated between the previous pose and this one as
+    // anim::SampleMotion does. A billionth of a frame early counts (rounding of t); no more,
+    // since file frame times such as 0.0333333 s put poses 33 ns a frame off the feature
+    // times, and a frame taken early would be the pose rather than ResampleMotion's blend
+    const double span = t - pose_time_;
+    const std::size_t n = pose.translations.size();
+    sample_.translations.resize(n);
+    sample_.rotations.resize(n);
+    for (double at = start_time_ + next_frame_ * period; at <= t + 1e-9 * period;
+         at = start_time_ + ++next_frame_ * period) {
+      const double w = span > 0 ? std::clamp((at - pose_time_) / span, 0.0, 1.0) : 1.0;
+      for (std::size_t j = 0; j < n; ++j) {
+        sample_.translations[j] = (1.0 - w) * pose_.translations[j] + w * pose.translations[j];
+        sample_.rotations[j] = w == 0.0
+                                   ? pose_.rotations[j]
+                                   : pose_.rotations[j].slerp(w, pose.rotations[j]).normalized();
+      }
+      due_.push_back(Next(sample_.translations, sample_.rotations, at));
+    }
+  }
+  have_pose_ = true;
+  pose_time_ = t;
+  pose_ = pose;
+  return due_;
+}
+
 Result<FeatureTrack> ComputeFeatures(const anim::Motion& source_motion,
                                      const FeatureOptions& options, std::string_view source) {
   TANDEM_ASSERT(options.Validate(), "invalid FeatureOptions");
@@ -91,71 +217,29 @@ Result<FeatureTrack> ComputeFeatures(const anim::Motion& source_motion,
   if (motion.num_frames < 2) {
     return Error{what, std::string(source), "the clip is shorter than two recognition frames"};
   }
-
-  // the effectors, found by the body model's structural mapping (any rig naming)
-  auto body = anim::BuildBodyModel(motion.skeleton,
-                                   anim::ForwardKinematics(motion.skeleton, motion.frame(0)));
-  if (!body) {
-    return Error{what, std::string(source),
-                 "the skeleton lacks the end effectors recognition needs (head, two hands, two "
-                 "feet): " +
-                     body.error().why};
-  }
-  const double height = BodyHeight(*body, motion);
-  if (!(height > 0.1)) {
-    return Error{what, std::string(source),
-                 "the skeleton's height is " + std::to_string(height) +
-                     " m; features are divided by it and need at least 0.1 m"};
-  }
-  const double floor = anim::EstimateFloorHeight(*body, motion);
+  // H from the first frame; the floor from the whole clip, which a stream cannot see
+  auto stream =
+      FeatureStream::Create(motion.skeleton, motion.frame(0), options, std::nullopt, source);
+  if (!stream) return stream.error();
+  const double floor = anim::EstimateFloorHeight(stream->body(), motion);
+  stream = FeatureStream::Create(motion.skeleton, motion.frame(0), options, floor, source);
+  if (!stream) return stream.error();
 
   FeatureTrack track;
   track.frame_rate = motion.frame_rate;
-  track.height = height;
+  track.height = stream->height();
+  track.floor = floor;
   track.num_frames = motion.num_frames;
   track.start_time = start_time;
   track.values.assign(static_cast<std::size_t>(motion.num_frames) * kFeatureSize, 0.0);
   track.free.assign(motion.num_frames, 0);
-
-  const int pelvis = body->body(anim::Segment::kPelvis).joint;
-  const int thigh_l = body->body(anim::Segment::kThighLeft).joint;
-  const int thigh_r = body->body(anim::Segment::kThighRight).joint;
-  std::array<bool, kNumEffectors> contact{};
-  std::array<Vec3, kNumEffectors> previous_w;
-  std::array<Vec3, kNumEffectors> previous_h;
-  std::vector<Transform> world(motion.num_joints());
   const auto t = motion.translation_frames();
   const auto r = motion.rotation_frames();
-  const double fps = motion.frame_rate;
   for (int f = 0; f < motion.num_frames; ++f) {
-    anim::ForwardKinematics(motion.skeleton, t[f], r[f], world);
-    const Transform heading = BodyHeadingFrame(
-        world[pelvis].translation, world[thigh_l].translation, world[thigh_r].translation, floor);
-    const Transform to_heading = heading.Inverse();
-    double* w = track.values.data() + static_cast<std::size_t>(f) * kFeatureSize;
-    EffectorMask free = 0;
-    for (int e = 0; e < kNumEffectors; ++e) {
-      const anim::Body& b = body->body(kEffectorSegments[e]);
-      const Vec3 p_w = world[b.joint].translation;
-      const Vec3 p_h = to_heading.Apply(p_w);
-      // causal (backward) differences, so a live stream sees the same features as a file;
-      // frame 0 borrows frame 1's below
-      const Vec3 v_h = f > 0 ? Vec3((p_h - previous_h[e]) * fps) : Vec3::Zero();
-      const double speed = f > 0 ? (p_w - previous_w[e]).norm() * fps : 0.0;
-      // contact (the effector's lowest geometry point near the floor and slow): D_t excludes it
-      const double lowest = anim::LowestPoint(b, world[b.joint]) - floor;
-      contact[e] = anim::UpdateContact(options.contacts, contact[e], lowest, speed);
-      if (!contact[e]) free |= MaskOf(static_cast<Effector>(e));
-      const Vec3 x = p_h / height;
-      const Vec3 v = v_h / height * options.velocity_scale;
-      for (int i = 0; i < 3; ++i) {
-        w[e * kValuesPerEffector + i] = x[i];
-        w[e * kValuesPerEffector + 3 + i] = v[i];
-      }
-      previous_w[e] = p_w;
-      previous_h[e] = p_h;
-    }
-    track.free[f] = free;
+    const FeatureFrame& frame = stream->Next(t[f], r[f], f / motion.frame_rate);
+    std::copy(frame.w.begin(), frame.w.end(),
+              track.values.begin() + static_cast<std::ptrdiff_t>(f) * kFeatureSize);
+    track.free[f] = frame.free;
   }
   // frame 0 has no previous frame: give it frame 1's velocities
   for (int e = 0; e < kNumEffectors; ++e) {

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "mocap_data.h"
+#include "tandem/anim/sampling.h"
 #include "tandem/io/bvh.h"
 
 namespace tandem::recognition {
@@ -99,6 +101,77 @@ TEST(FeaturesTest, ActiveRangeCutsStandingStill) {
   EXPECT_EQ(slice.num_frames, last - first + 1);
   EXPECT_NEAR(slice.start_time, track->start_time + first / 30.0, 1e-12);
   EXPECT_EQ(slice.frame(0)[5], track->frame(first)[5]);
+}
+
+// The stream fed a clip's frames one at a time (at the capture's 120 Hz) gives the features
+// ComputeFeatures gives the whole clip: the same per-frame code, and the stream's resampling to
+// 30 Hz is anim::ResampleMotion's interpolation. The tolerance, 1e-9, is rounding: the stream's
+// interpolation weight (t - t_prev) / (t_next - t_prev) and SampleMotion's frac(t * rate) differ
+// in the last bits, and velocities multiply position differences by 30 Hz * 0.02 s / H. Frame 0
+// differs by design: ComputeFeatures gives it frame 1's velocities, a stream cannot.
+TEST(FeatureStreamTest, FeedingAClipFrameByFrameGivesComputeFeatures) {
+  const anim::Motion clip = Load("bandai2_raise-up-right-hand_normal_001.bvh");
+  const auto track = ComputeFeatures(clip, {}, "raise");
+  ASSERT_TRUE(track.ok()) << track.error().message();
+  const int leading = anim::LeadingPoseFrames(clip);
+  auto stream =
+      FeatureStream::Create(clip.skeleton, clip.frame(leading), {}, track->floor, "raise");
+  ASSERT_TRUE(stream.ok()) << stream.error().message();
+  EXPECT_DOUBLE_EQ(stream->height(), track->height);
+  std::vector<FeatureFrame> frames;
+  for (int f = leading; f < clip.num_frames; ++f) {
+    for (const FeatureFrame& out : stream->Push(clip.frame(f), (f - leading) / clip.frame_rate)) {
+      frames.push_back(out);
+    }
+  }
+  // ResampleMotion's last frame may lie just past the last pose (the file's 0.0333333 s frame
+  // time: 30.00003 Hz), which it clamps to; a stream has not seen a pose at or after it yet
+  ASSERT_GE(static_cast<int>(frames.size()), track->num_frames - 1);
+  ASSERT_LE(static_cast<int>(frames.size()), track->num_frames);
+  double worst = 0;
+  for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
+    EXPECT_NEAR(frames[f].time, f / 30.0, 1e-9);
+    EXPECT_EQ(frames[f].free, track->free[f]) << f;
+    for (int i = 0; i < kFeatureSize; ++i) {
+      if (f == 0 && i % kValuesPerEffector >= 3) continue;  // velocities of frame 0
+      worst = std::max(worst, std::abs(frames[f].w[i] - track->frame(f)[i]));
+    }
+  }
+  EXPECT_LT(worst, 1e-9);
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", worst);
+  RecordProperty("largest_difference", text);
+  // a new performance: the same frames again give the same features
+  stream->Reset();
+  const auto again = stream->Push(clip.frame(leading), 0.0);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].w, frames[0].w);
+}
+
+TEST(FeatureStreamTest, SlowPosesGiveSeveralFramesFastOnesNone) {
+  const anim::Motion clip = Load("bandai2_wave-right-hand_normal_001.bvh");
+  auto stream = FeatureStream::Create(clip.skeleton, clip.frame(0), {}, std::nullopt, "wave");
+  ASSERT_TRUE(stream.ok());
+  // the floor from the first pose: the standing performer's feet are planted there
+  const auto first = stream->Push(clip.frame(0), 0.0);
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_FALSE(first[0].free & MaskOf(Effector::kFootLeft));
+  EXPECT_FALSE(first[0].free & MaskOf(Effector::kFootRight));
+  EXPECT_TRUE(first[0].free & MaskOf(Effector::kHandRight));
+  EXPECT_EQ(stream->Push(clip.frame(1), 0.01).size(), 0u);  // 100 Hz: the next is at 1/30 s
+  EXPECT_EQ(stream->Push(clip.frame(12), 0.1).size(), 3u);  // 1/30, 2/30 and 3/30 s
+  const auto due = stream->Push(clip.frame(24), 0.2);       // 4/30 .. 6/30 s
+  ASSERT_EQ(due.size(), 3u);
+  EXPECT_NEAR(due.back().time, 0.2, 1e-12);
+  EXPECT_FALSE(due.back().free & MaskOf(Effector::kFootLeft));
+}
+
+TEST(FeatureStreamTest, SkeletonWithoutEffectorsIsAnErrorNamingTheSource) {
+  const anim::Motion clip = Load("parser_pybvh_rotation_first_root.bvh");
+  const auto stream = FeatureStream::Create(clip.skeleton, clip.frame(0), {}, 0.0, "performer 2");
+  ASSERT_FALSE(stream.ok());
+  EXPECT_EQ(stream.error().where, "performer 2");
+  EXPECT_NE(stream.error().why.find("end effectors"), std::string::npos);
 }
 
 }  // namespace
