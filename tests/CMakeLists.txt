@@ -60,6 +60,7 @@ add_dependencies(cipc_cli_test tandem)
 tandem_add_test(recognition_test
   SOURCES recognition/features_test.cpp recognition/recognizer_test.cpp
           recognition/evaluation_test.cpp recognition/model_json_test.cpp
+          recognition/example_clock_test.cpp
   LIBS tandem::recognition tandem::io nlohmann_json::nlohmann_json)
 
 # tandem recognize end to end, and issue 5's acceptance figures (bounds in docs/recognition.md)
