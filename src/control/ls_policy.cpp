@@ -139,12 +139,17 @@ double LsPolicy::ExampleTime(double t) const {
 }
 
 anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
+  // the example's own clock: its time is the caller's
+  return ApplyAtExampleTime(q_rt, t, dt);
+}
+
+anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_time, double dt) {
   const anim::Skeleton& sk = spec_.skeleton;
   const anim::BodyModel& body = spec_.body;
   TANDEM_ASSERT(q_rt.num_joints() == sk.num_joints(), "q_rt is a pose of the character");
   const std::size_t ne = spec_.effectors.size();
   LsFrame& f = last_;
-  f.example_time = ExampleTime(t);
+  f.example_time = ExampleTime(example_time);
 
   // 1. the performer's constraint states: floor contact with hysteresis
   world_.resize(sk.num_joints());
@@ -282,15 +287,20 @@ anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
 }
 
 anim::Motion ApplyLsPolicy(LsPolicy& policy, const anim::Motion& performer,
-                           std::vector<LsFrame>* frames) {
+                           std::vector<LsFrame>* frames, std::span<const double> example_times) {
+  TANDEM_ASSERT(example_times.empty() ||
+                    example_times.size() == static_cast<std::size_t>(performer.num_frames),
+                "one example time per performer frame");
   anim::Motion out;
   out.skeleton = performer.skeleton;
   out.frame_rate = performer.frame_rate;
   policy.Reset();
   if (frames) frames->clear();
   for (int i = 0; i < performer.num_frames; ++i) {
-    out.AppendFrame(policy.Apply(performer.frame(i), i / performer.frame_rate,
-                                 i > 0 ? 1.0 / performer.frame_rate : 0.0));
+    const double dt = i > 0 ? 1.0 / performer.frame_rate : 0.0;
+    out.AppendFrame(example_times.empty()
+                        ? policy.Apply(performer.frame(i), i / performer.frame_rate, dt)
+                        : policy.ApplyAtExampleTime(performer.frame(i), example_times[i], dt));
     if (frames) frames->push_back(policy.last());
   }
   return out;

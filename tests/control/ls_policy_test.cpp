@@ -145,6 +145,42 @@ TEST_F(LsPolicyTest, ResetForgetsThePreviousPerformer) {
   }
 }
 
+// Issue 5: the caller (a recognizer's phase tracker) gives the example time; without it the
+// example runs on its own clock as before.
+TEST_F(LsPolicyTest, TheCallerCanGiveTheExampleTime) {
+  auto own = LsPolicy::Create(Spec());
+  auto given = LsPolicy::Create(Spec());
+  ASSERT_TRUE(own.ok() && given.ok());
+  const int n = 40;
+  anim::Motion performer = anim::ExtractRange(*performer_, 0, (n - 1) / performer_->frame_rate);
+  ASSERT_EQ(performer.num_frames, n);
+  // the example's own clock, given explicitly, is the old behaviour bit for bit
+  std::vector<double> clock(n);
+  for (int f = 0; f < n; ++f) clock[f] = f / performer.frame_rate;
+  const anim::Motion a = ApplyLsPolicy(*own, performer);
+  const anim::Motion b = ApplyLsPolicy(*given, performer, nullptr, clock);
+  EXPECT_EQ(a.rotations, b.rotations);
+  EXPECT_EQ(a.translations, b.translations);
+  // a performance that holds the example at 0.3 s, then runs it backwards
+  const double d = given->spec().example.duration();
+  std::vector<double> held(n);
+  for (int f = 0; f < n; ++f) held[f] = f < 20 ? 0.3 : 0.3 + d - (f - 20) * 0.02;
+  std::vector<LsFrame> frames;
+  const anim::Motion out = ApplyLsPolicy(*given, performer, &frames, held);
+  const int knee = body_->body(Segment::kShankLeft).joint;  // x = 1: the example's
+  for (int f = 0; f < n; ++f) {
+    // past the end the example loops, as its own clock does
+    const double expected = f < 20 ? 0.3 : std::fmod(held[f], d);
+    EXPECT_NEAR(frames[f].example_time, expected, 1e-12) << f;
+    const anim::Pose q_exp = anim::SampleMotion(given->spec().example, expected);
+    EXPECT_LT(QuatAngularDistance(out.frame(f).rotations[knee], q_exp.rotations[knee]), 1e-6) << f;
+  }
+  // one frame at a time
+  given->Reset();
+  given->ApplyAtExampleTime(performer.frame(0), 0.55, 0.0);
+  EXPECT_EQ(given->last().example_time, 0.55);
+}
+
 TEST_F(LsPolicyTest, BadSpecsAreRefusedWithTheReason) {
   LsPolicySpec spec = Spec();
   spec.constraints[0].effector = Segment::kThorax;

@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "tandem/anim/body_model.h"
@@ -84,6 +85,11 @@ class LsPolicy {
   // The composed and repaired pose for a performer pose q_rt (of the character's skeleton, in
   // the world) at time t [s] (the example's clock), dt [s] after the previous call.
   anim::Pose Apply(const anim::Pose& q_rt, double t, double dt);
+  // The same with q_exp, and the example's constraints, at `example_time` [s] of the example
+  // (0 at its first frame; looped or held past its end as `loop` says) chosen by the caller: the
+  // recognized phase of the performance (recognition/example_clock.h, paper 1 section 3: q_exp
+  // "advances with the performance") instead of the example's own clock. dt as in Apply.
+  anim::Pose ApplyAtExampleTime(const anim::Pose& q_rt, double example_time, double dt);
   // Forgets the contact states, x and the previous frame (a new performer).
   void Reset();
 
@@ -114,8 +120,10 @@ class LsPolicy {
 };
 
 // A whole motion through a policy: frame f of `performer` at f / frame_rate. `frames` receives
-// each frame's LsFrame when not null.
+// each frame's LsFrame when not null. `example_times` is empty (the example on its own clock,
+// Apply) or (performer.num_frames) [s]: the example time of each frame (ApplyAtExampleTime).
 anim::Motion ApplyLsPolicy(LsPolicy& policy, const anim::Motion& performer,
-                           std::vector<LsFrame>* frames = nullptr);
+                           std::vector<LsFrame>* frames = nullptr,
+                           std::span<const double> example_times = {});
 
 }  // namespace tandem::control
