@@ -28,6 +28,11 @@
 //   at fallback_rate (1: the example's own clock, as the LS policy ran before; 0: hold), and
 //   the lock is lost.
 //
+// PhaseFollower feeds it the recognizer's decision (is the action being performed) but its own
+// match of the phase: the nearest kept example frame with velocities weighted more than the
+// recognizer weighs them (PhaseFollowerSpec::velocity_weight), because with the recognizer's
+// weights a hand going up and the same hand coming down match the same frames.
+//
 // Times are the example's clip (BVH) times, ActionModel::start_time + frame / frame_rate, as
 // `tandem recognize run` reports them. docs/recognition.md has the measured tracking error.
 #pragma once
