@@ -41,6 +41,7 @@ constexpr std::string_view kLsKeys[] = {"actions",
                                         "performer_constrained",
                                         "root",
                                         "repair_iterations",
+                                        "recognizer",
                                         "constraint"};
 constexpr std::string_view kLsRoots[] = {"example", "performer"};
 // clang-format off
@@ -194,6 +195,13 @@ class TableReader {
     return locator_.At(node.source(), std::move(why));
   }
   Error AtTable(std::string why) const { return locator_.At(table_.source(), std::move(why)); }
+  // "file:line:column" of a key's value, for errors found after parsing; empty if absent.
+  std::string WhereOf(std::string_view key) const {
+    const toml::node* node = Find(key);
+    if (!node) return {};
+    return fmt::format("{}:{}:{}", locator_.file(), node->source().begin.line,
+                       node->source().begin.column);
+  }
 
   // The first key (in file order) that is not one of `known`.
   Status CheckKeys(Keys known) const {
@@ -476,10 +484,18 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
       }
     }
   } else {
-    if (t.Has("action")) {
+    if (t.Has("action") && !t.Has("recognizer")) {
       return t.At(*t.Find("action"),
-                  fmt::format("{} needs actions (an ACTIONS.toml)", t.PathOf("action")));
+                  fmt::format("{} needs actions (an ACTIONS.toml) or recognizer (a model whose "
+                              "action it names)",
+                              t.PathOf("action")));
     }
+    if (t.Has("recognizer") && !t.Has("action")) {
+      return t.At(*t.Find("recognizer"),
+                  fmt::format("{} with example needs {}: the model's action the example shows",
+                              t.PathOf("recognizer"), t.PathOf("action")));
+    }
+    if (Status s = t.Text("action", &ls->action); !s) return s;
     if (Status s = t.Text("example", &text); !s) return s;
     ls->example = Resolve(scene_file, text);
     if (Status s = t.Number("start", kNonNegative, &ls->start); !s) return s;
@@ -509,6 +525,12 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
                 fmt::format("{} must be a whole number", t.PathOf("repair_iterations")));
   }
   ls->repair_iterations = static_cast<int>(iterations);
+  if (t.Has("recognizer")) {
+    if (Status s = t.Text("recognizer", &text); !s) return s;
+    ls->recognizer = Resolve(scene_file, text);
+    ls->recognizer_where = t.WhereOf("recognizer");
+  }
+  ls->action_where = t.WhereOf("action");
   if (const toml::node* node = t.Find("constraint")) {
     auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"),
                                                         std::string(kWhat), locator.file());

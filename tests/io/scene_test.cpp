@@ -379,6 +379,39 @@ TEST(SceneTest, IntegersAreAcceptedForFloats) {
   EXPECT_EQ(parsed->duration, 6.0);
 }
 
+// [character.ls] with a recognizer: q_exp's time from the recognized phase (docs/ls-control.md).
+const std::string kLs = R"(duration = 2.0
+[[character]]
+name = "actor"
+motion = "performer.bvh"
+  [character.ls]
+  actions = "ACTIONS.toml"
+  action = "raise"
+  recognizer = "models/raise.json"
+)";
+
+TEST(SceneTest, LsRecognizerKeysResolveAndKeepTheirPlaces) {
+  auto parsed = ParseScene(kLs, kSceneFile);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message();
+  const SceneLs& ls = *parsed->characters[0].ls;
+  ASSERT_TRUE(ls.recognizer);
+  EXPECT_EQ(*ls.recognizer, fs::path("/scenes/demo/models/raise.json"));
+  EXPECT_EQ(ls.action, "raise");
+  EXPECT_EQ(ls.recognizer_where, "/scenes/demo/scene.toml:8:16");
+  EXPECT_EQ(ls.action_where, "/scenes/demo/scene.toml:7:12");
+  // with a clip instead of an ACTIONS.toml, action names the model's action
+  auto clip =
+      ParseScene(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""), kSceneFile);
+  ASSERT_TRUE(clip.ok()) << clip.error().message();
+  EXPECT_EQ(clip->characters[0].ls->action, "raise");
+  EXPECT_EQ(*clip->characters[0].ls->example, fs::path("/scenes/demo/raise.bvh"));
+  // without one, the example's own clock as before
+  auto plain = ParseScene(Replace(kLs, "  recognizer = \"models/raise.json\"\n", ""), kSceneFile);
+  ASSERT_TRUE(plain.ok()) << plain.error().message();
+  EXPECT_FALSE(plain->characters[0].ls->recognizer);
+  EXPECT_TRUE(plain->characters[0].ls->recognizer_where.empty());
+}
+
 struct Case {
   std::string name;
   std::string text;
@@ -514,6 +547,18 @@ std::vector<Case> Cases() {
        "character[0].kd.y_overrides has unknown segment 'hand_left' (known: pelvis"},
       {"YOverrideOutOfRange", Replace(kFull, "hand_l = 1", "hand_l = 2"), 36, 10,
        "character[0].kd.y_overrides.hand_l must be in [0, 1], got 2"},
+      {"LsRecognizerNotAString", Replace(kLs, "\"models/raise.json\"", "3"), 8, 16,
+       "character[0].ls.recognizer must be a string, got an integer"},
+      {"LsRecognizerEmpty", Replace(kLs, "\"models/raise.json\"", "\"\""), 8, 16,
+       "character[0].ls.recognizer must not be empty"},
+      {"LsRecognizerWithExampleNeedsAction",
+       Replace(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""),
+               "  action = \"raise\"\n", ""),
+       7, 16, "character[0].ls.recognizer with example needs character[0].ls.action"},
+      {"LsActionWithExampleNeedsActionsOrRecognizer",
+       Replace(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""),
+               "  recognizer = \"models/raise.json\"\n", ""),
+       7, 12, "character[0].ls.action needs actions (an ACTIONS.toml) or recognizer"},
   };
 }
 

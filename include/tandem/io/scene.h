@@ -72,6 +72,14 @@ struct SceneLs {
   std::optional<std::vector<anim::Segment>> performer_constrained;
   std::string root = "example";  // "example" | "performer": whose root translation q^ keeps
   int repair_iterations = 60;    // >= 1, IK iterations per frame
+  // q_exp's time from a recognizer following the performance (paper 1, section 3), instead of
+  // the example's own clock: a model written by `tandem recognize train`, resolved. The action
+  // it follows is `action` (with `actions`: the [[action]] chosen, whose name the model must
+  // have; with `example`: required, a name in the model). The file is read by apps, so the
+  // places of the keys are kept for their errors.
+  std::optional<std::filesystem::path> recognizer;
+  std::string recognizer_where;  // "file:line:column" of the recognizer key
+  std::string action_where;      // "file:line:column" of the action key; empty if absent
 };
 
 struct SceneCharacter {
