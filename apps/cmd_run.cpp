@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -47,8 +48,11 @@ struct Recorded {
 
 // What an LS character's policy did over its motion (docs/ls-control.md): the repair targets'
 // distances before and after repair, and x per body (at the body's joint): mean, min and max.
+// With a recognizer, `followed` (per frame: the clock followed the performance) is not empty, and
+// the summary says what drove q_exp's time and where it was at each frame.
 nlohmann::json LsSummary(const control::CharacterSetup& setup,
-                         const std::vector<control::LsFrame>& frames) {
+                         const std::vector<control::LsFrame>& frames,
+                         const std::vector<std::uint8_t>& followed) {
   double before = 0, after = 0;
   long constrained = 0;
   for (const control::LsFrame& f : frames) {
@@ -67,11 +71,22 @@ nlohmann::json LsSummary(const control::CharacterSetup& setup,
     }
     x[b.name] = {{"mean", frames.empty() ? 0.0 : sum / frames.size()}, {"min", lo}, {"max", hi}};
   }
-  return {{"frames", frames.size()},
-          {"constrained_frames", constrained},
-          {"constraint_error_before_max_m", before},
-          {"constraint_error_max_m", after},
-          {"x", x}};
+  nlohmann::json out = {{"frames", frames.size()},
+                        {"constrained_frames", constrained},
+                        {"constraint_error_before_max_m", before},
+                        {"constraint_error_max_m", after},
+                        {"x", x},
+                        {"example_clock", followed.empty() ? "example" : "recognizer"}};
+  if (!followed.empty()) {
+    // [s] q_exp's time per frame of the character's motion (0 at the example part's start)
+    nlohmann::json times = nlohmann::json::array();
+    for (const control::LsFrame& f : frames)
+      times.push_back(std::round(f.example_time * 1e4) / 1e4);
+    out["example_times"] = std::move(times);
+    out["followed"] = followed;  // per frame, 1: the clock followed the recognized action
+    out["followed_frames"] = std::count(followed.begin(), followed.end(), 1);
+  }
+  return out;
 }
 
 int RunScene(const RunArgs& args) {
@@ -86,6 +101,7 @@ int RunScene(const RunArgs& args) {
   if (!built) return Fail(built.error().message());
   control::SimulationSpec spec = std::move(built->spec);
   const std::vector<std::vector<control::LsFrame>> ls_frames = std::move(built->ls_frames);
+  const std::vector<std::vector<std::uint8_t>> ls_followed = std::move(built->ls_followed);
   std::vector<Recorded> recorded;
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     Recorded r;
@@ -222,7 +238,7 @@ int RunScene(const RunArgs& args) {
     }
     nlohmann::json ls = nullptr;
     if (!ls_frames[c].empty()) {
-      ls = LsSummary(sim->spec().characters[c], ls_frames[c]);
+      ls = LsSummary(sim->spec().characters[c], ls_frames[c], ls_followed[c]);
       ls["simulated_constraint_error_max_m"] = r.ls_simulated_error_max;
     }
     characters.push_back({{"name", name},

@@ -12,6 +12,8 @@
 #include "tandem/anim/sampling.h"
 #include "tandem/io/bvh.h"
 #include "tandem/io/clip_sets.h"
+#include "tandem/io/file.h"
+#include "tandem/recognition/model_json.h"
 
 namespace tandem::apps {
 namespace {
@@ -80,16 +82,26 @@ void MoveMotion(anim::Motion& motion, const Transform& move) {
   }
 }
 
+constexpr std::size_t kMaxModelBytes = std::size_t{256} << 20;
+
+// An LS policy's example as the scene chose it.
+struct BuiltLs {
+  control::LsPolicySpec spec;
+  double part_start = 0;  // [s] clip time of the example part's first frame (its clock's 0)
+  std::string action;     // the [[action]]'s name with `actions`, else the scene's `action`
+};
+
 // [character.ls]: the example retargeted onto the character, placed in the world, with its
 // constraints on the example's clock. `path` is "character[i].ls" for errors.
-Result<control::LsPolicySpec> BuildLs(const io::SceneLs& ls, const control::CharacterSetup& setup,
-                                      const std::string& path) {
+Result<BuiltLs> BuildLs(const io::SceneLs& ls, const control::CharacterSetup& setup,
+                        const std::string& path) {
   const std::string what = "cannot set up the LS policy";
   // the example: an action of an ACTIONS.toml, or a clip
   std::filesystem::path clip;
   std::optional<double> start = ls.start, end = ls.end;
   std::vector<io::ExampleConstraint> constraints;
   std::string source = path;
+  std::string action_name = ls.action;
   if (ls.actions) {
     auto set = io::ReadActionSet(*ls.actions);
     if (!set) return set.error();
@@ -105,6 +117,7 @@ Result<control::LsPolicySpec> BuildLs(const io::SceneLs& ls, const control::Char
                    fmt::format("no action '{}' in {}", ls.action, ls.actions->string())};
     }
     clip = action->clip;
+    action_name = action->label;
     start = action->start;
     end = action->end;
     constraints = action->constraints;
@@ -200,7 +213,49 @@ Result<control::LsPolicySpec> BuildLs(const io::SceneLs& ls, const control::Char
     const double floor = anim::EstimateFloorHeight(spec.body, spec.example);
     MoveMotion(spec.example, Transform{Quat::Identity(), Vec3(shift.x(), shift.y(), -floor)});
   }
-  return spec;
+  return BuiltLs{std::move(spec), part_start, std::move(action_name)};
+}
+
+// `recognizer` of [character.ls]: the model, read and checked, and the action it follows, with
+// the example part's start as the clock's 0. Errors name the key's file:line:column.
+Result<recognition::PhaseFollowerSpec> LoadFollower(const io::SceneLs& ls, const BuiltLs& built,
+                                                    const std::string& path) {
+  const std::string what = "cannot set up the LS policy";
+  const std::string model_file = ls.recognizer->string();
+  auto text = io::ReadFile(*ls.recognizer, kMaxModelBytes);
+  if (!text) {
+    return Error{what, ls.recognizer_where,
+                 fmt::format("{}.recognizer: cannot read the model {}: {}", path, model_file,
+                             text.error().why)};
+  }
+  auto model = recognition::ModelFromJson(*text, model_file);
+  if (!model) {
+    return Error{what, ls.recognizer_where,
+                 fmt::format("{}.recognizer: {} is not a recognizer model (`tandem recognize "
+                             "train` writes one): {}: {}",
+                             path, model_file, model.error().where, model.error().why)};
+  }
+  if (auto check = recognition::Recognizer::Create(*model); !check) {
+    return Error{what, ls.recognizer_where,
+                 fmt::format("{}.recognizer: {} is not a usable recognizer model: {}: {}", path,
+                             model_file, check.error().where, check.error().why)};
+  }
+  const auto found =
+      std::find_if(model->actions.begin(), model->actions.end(),
+                   [&](const recognition::ActionModel& a) { return a.name == built.action; });
+  if (found == model->actions.end()) {
+    std::string names;
+    for (const recognition::ActionModel& a : model->actions) {
+      names += (names.empty() ? "" : ", ") + a.name;
+    }
+    return Error{what, ls.action_where.empty() ? ls.recognizer_where : ls.action_where,
+                 fmt::format("{}.action: no action '{}' in the model {} (it has: {})", path,
+                             built.action, model_file, names.empty() ? "none" : names)};
+  }
+  return recognition::PhaseFollowerSpec{.model = std::move(*model),
+                                        .action = built.action,
+                                        .floor = 0.0,  // the performer is placed on z = 0
+                                        .clock_origin = built.part_start};
 }
 
 }  // namespace
@@ -233,14 +288,34 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
                              Transform{Quat::Identity(), Vec3(0, 0, -loaded->floor_height)});
     // an LS policy: the character's target becomes the composed and repaired motion
     out.ls_frames.emplace_back();
+    out.ls_follow.emplace_back();
+    out.ls_followed.emplace_back();
     if (c.ls) {
       const std::string path = fmt::format("character[{}].ls", spec.characters.size());
       auto ls = BuildLs(*c.ls, setup, path);
       if (!ls) return ls.error();
-      auto policy = control::LsPolicy::Create(*ls);
+      auto policy = control::LsPolicy::Create(ls->spec);
       if (!policy) return policy.error();
-      setup.motion = control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back());
-      setup.ls = std::move(*ls);
+      std::vector<double> example_times;  // empty: the example's own clock
+      if (c.ls->recognizer) {
+        // q_exp's time from the recognizer following the performer, frame by frame as a live
+        // performer would be followed (recognition/example_clock.h)
+        auto follow = LoadFollower(*c.ls, *ls, path);
+        if (!follow) return follow.error();
+        auto follower = recognition::PhaseFollower::Create(
+            *follow, setup.motion.skeleton, setup.motion.frame(0), c.motion.string());
+        if (!follower) return follower.error();
+        example_times.resize(setup.motion.num_frames);
+        out.ls_followed.back().resize(setup.motion.num_frames);
+        for (int f = 0; f < setup.motion.num_frames; ++f) {
+          example_times[f] = follower->Push(setup.motion.frame(f), f / setup.motion.frame_rate);
+          out.ls_followed.back()[f] = follower->clock().following();
+        }
+        out.ls_follow.back() = std::move(*follow);
+      }
+      setup.motion =
+          control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back(), example_times);
+      setup.ls = std::move(ls->spec);
     }
     spec.characters.push_back(std::move(setup));
   }

@@ -2,11 +2,14 @@
 // objects and launches. Shared by `tandem run` and `tandem serve`.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
 #include "tandem/io/scene.h"
+#include "tandem/recognition/example_clock.h"
 
 namespace tandem::apps {
 
@@ -17,6 +20,13 @@ struct SceneSimulation {
   // (ncharacters) per frame of each LS character's motion, what its policy did (empty for
   // characters without [character.ls])
   std::vector<std::vector<control::LsFrame>> ls_frames;
+  // (ncharacters) for LS characters with a recognizer (`recognizer` in [character.ls]): what
+  // follows the performer to give q_exp's time (unset: the example's own clock). `tandem run`
+  // has already used it on the motion; `tandem serve` follows each live performer with it.
+  std::vector<std::optional<recognition::PhaseFollowerSpec>> ls_follow;
+  // (ncharacters) per frame of an LS character's motion with a recognizer, whether the clock
+  // followed the performance (ExampleClock::following); empty otherwise
+  std::vector<std::vector<std::uint8_t>> ls_followed;
 };
 
 Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene);

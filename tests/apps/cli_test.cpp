@@ -3,13 +3,18 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "cli_run.h"
 #include "mocap_data.h"
+#include "tandem/anim/body_model.h"
+#include "tandem/anim/sampling.h"
 #include "tandem/io/bvh.h"
 
 namespace {
@@ -192,6 +197,106 @@ TEST_F(CliTest, HangScenarioErrorsNameTheTable) {
   EXPECT_NE(r.err.find("character[0].ls.action"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("no action 'no-such-action'"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  FILE* f = std::fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr) << path;
+  std::fputs(text.c_str(), f);
+  std::fclose(f);
+}
+
+// Issue 5: the recognizer's phase drives q_exp. The example is a shared Bandai take of raising
+// the right hand; a model trained on it by `tandem recognize train`; the performer is that take
+// performed 1.4 times as fast. Where the clock follows the performance, q_exp's time is where
+// the performance is in the example.
+class LsRecognizerCliTest : public CliTest {
+ protected:
+  void SetUp() override {
+    CliTest::SetUp();
+    const fs::path clip =
+        tandem::testing::MocapDir() / "bandai2_raise-up-right-hand_normal_001.bvh";
+    WriteText(dir_ / "actions.toml",
+              "[[action]]\nname = \"raise\"\nclip = " + Quote(clip.string()) + "\n");
+    const CliRun train = Tandem("recognize train " + Quote((dir_ / "actions.toml").string()) +
+                                " -o " + Quote((dir_ / "model.json").string()));
+    ASSERT_EQ(train.exit_code, 0) << train.err;
+    // the performer: the take after its leading pose, at 1.4x its tempo
+    auto read = tandem::io::ReadBvh(clip);
+    ASSERT_TRUE(read.ok()) << read.error().message();
+    const tandem::anim::Motion& m = read->motion;
+    lead_time_ = tandem::anim::LeadingPoseFrames(m) / m.frame_rate;
+    tandem::anim::Motion fast{.skeleton = m.skeleton, .frame_rate = m.frame_rate};
+    for (int i = 0; lead_time_ + kTempo * i / m.frame_rate <= m.duration(); ++i) {
+      fast.AppendFrame(tandem::anim::SampleMotion(m, lead_time_ + kTempo * i / m.frame_rate));
+    }
+    ASSERT_TRUE(tandem::io::WriteBvh(fast, dir_ / "fast.bvh", {.scale = read->info.scale}));
+    frame_rate_ = m.frame_rate;
+  }
+
+  std::string Scene(const std::string& ls_keys) const {
+    return "duration = 1.5\n[[character]]\nname = \"c\"\nmotion = \"fast.bvh\"\n"
+           "controller = \"kinematic\"\n  [character.ls]\n" +
+           ls_keys;
+  }
+
+  static constexpr double kTempo = 1.4;
+  double lead_time_ = 0;
+  double frame_rate_ = 30;
+};
+
+TEST_F(LsRecognizerCliTest, TheRecognizedPhaseDrivesTheExample) {
+  WriteText(dir_ / "scene.toml", Scene("  actions = \"actions.toml\"\n  action = \"raise\"\n"
+                                       "  recognizer = \"model.json\"\n"));
+  const CliRun r = Tandem("run " + Quote((dir_ / "scene.toml").string()) + " -o " +
+                          Quote((dir_ / "out").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ls = nlohmann::json::parse(r.out)["characters"][0]["ls"];
+  ASSERT_TRUE(ls.is_object()) << r.out;
+  EXPECT_EQ(ls["example_clock"], "recognizer");
+  const auto times = ls["example_times"].get<std::vector<double>>();
+  const auto followed = ls["followed"].get<std::vector<int>>();
+  ASSERT_EQ(times.size(), followed.size());
+  // the performer file has no leading pose (LeadingPoseFrames finds none), the example part
+  // starts after the take's: performer frame i is at example time 1.4 i / rate
+  std::vector<double> errors;
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    if (followed[i]) errors.push_back(std::abs(times[i] - kTempo * i / frame_rate_));
+  }
+  ASSERT_GT(errors.size(), times.size() / 3) << r.out;
+  std::sort(errors.begin(), errors.end());
+  const double median = errors[errors.size() / 2];
+  const double p90 = errors[static_cast<std::size_t>(0.9 * (errors.size() - 1))];
+  RecordProperty("median_s", std::to_string(median));
+  RecordProperty("p90_s", std::to_string(p90));
+  EXPECT_LT(median, 0.1);
+  EXPECT_LT(p90, 0.15);
+  // before the recognizer has seen the raise, the example's own clock
+  EXPECT_EQ(followed[0], 0);
+  EXPECT_NEAR(times[3], 3 / frame_rate_, 1e-3);
+}
+
+TEST_F(LsRecognizerCliTest, ModelErrorsNameTheKeyAndWhy) {
+  WriteText(dir_ / "bad.json", "{\"format\": \"tandem-recognizer\", \"version\": 2}");
+  const struct {
+    std::string keys, where, why;
+  } cases[] = {
+      {"  actions = \"actions.toml\"\n  recognizer = \"missing.json\"\n", "scene.toml:8:16",
+       "character[0].ls.recognizer: cannot read the model"},
+      {"  actions = \"actions.toml\"\n  recognizer = \"bad.json\"\n", "scene.toml:8:16",
+       "is not a recognizer model"},
+      {"  example = \"fast.bvh\"\n  action = \"wave\"\n  recognizer = \"model.json\"\n",
+       "scene.toml:8:12", "character[0].ls.action: no action 'wave' in the model"},
+  };
+  for (const auto& c : cases) {
+    WriteText(dir_ / "scene.toml", Scene(c.keys));
+    const CliRun r = Tandem("run " + Quote((dir_ / "scene.toml").string()) + " -o " +
+                            Quote((dir_ / "out").string()));
+    EXPECT_NE(r.exit_code, 0) << c.keys;
+    EXPECT_NE(r.err.find(c.where), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.why), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 }  // namespace
