@@ -34,6 +34,7 @@ int Serve(const ServeArgs& args) {
   }
   control::SimulationSpec simulation;
   std::vector<Transform> placements;
+  std::vector<std::optional<recognition::PhaseFollowerSpec>> ls_follow;
   std::shared_ptr<CipcDriver> driver;
   if (!args.cipc.empty()) {
     // the live CIPC scene: the two takes of the model, re-synthesized and steered
@@ -49,6 +50,7 @@ int Serve(const ServeArgs& args) {
     if (!built) return Fail(built.error().message());
     simulation = std::move(built->spec);
     placements = std::move(built->placements);
+    ls_follow = std::move(built->ls_follow);
   }
 
   // SIGINT and SIGTERM are taken by this thread only (the server's threads inherit the mask)
@@ -60,6 +62,7 @@ int Serve(const ServeArgs& args) {
 
   server::ServerSpec spec{.simulation = std::move(simulation),
                           .placements = std::move(placements),
+                          .ls_follow = std::move(ls_follow),
                           .host = args.host,
                           .port = args.port,
                           .viewer_dir = args.viewer,

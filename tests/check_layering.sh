@@ -12,7 +12,7 @@ declare -A allowed=(
   [recognition]="core anim recognition"
   [motion_graph]="core anim motion_graph"
   [cipc]="core anim models cipc"
-  [server]="core anim io physics control server"
+  [server]="core anim io physics control recognition server"
 )
 status=0
 for module in "${!allowed[@]}"; do

@@ -18,11 +18,16 @@ constexpr std::size_t kMaxEvents = 256;    // between two publishes; older ones 
 
 }  // namespace
 
-Result<LiveWorld> LiveWorld::Create(control::SimulationSpec spec,
-                                    std::vector<Transform> placements) {
+Result<LiveWorld> LiveWorld::Create(
+    control::SimulationSpec spec, std::vector<Transform> placements,
+    std::vector<std::optional<recognition::PhaseFollowerSpec>> follow) {
   if (!placements.empty() && placements.size() != spec.characters.size()) {
     return Error{"cannot start the live world", "placements", "one per character is needed"};
   }
+  if (!follow.empty() && follow.size() != spec.characters.size()) {
+    return Error{"cannot start the live world", "follow", "one per character is needed"};
+  }
+  follow.resize(spec.characters.size());
   placements.resize(spec.characters.size(), Transform::Identity());
   // the projectile pool for throw commands, parked far from everything
   LiveWorld live;
@@ -49,6 +54,22 @@ Result<LiveWorld> LiveWorld::Create(control::SimulationSpec spec,
                    policy.error().why};
     }
     live.ls_[c].emplace(std::move(*policy));
+  }
+  live.follow_.resize(spec.characters.size());
+  for (std::size_t c = 0; c < spec.characters.size(); ++c) {
+    if (!follow[c]) continue;
+    const control::CharacterSetup& setup = spec.characters[c];
+    if (!setup.ls) {
+      return Error{"cannot start the live world", fmt::format("character '{}'", setup.name),
+                   "a recognizer drives q_exp, so the character needs an LS policy"};
+    }
+    auto follower =
+        recognition::PhaseFollower::Create(*follow[c], setup.ls->skeleton, setup.ls->reference,
+                                           fmt::format("character '{}'", setup.name));
+    if (!follower) {
+      return Error{"cannot start the live world", follower.error().where, follower.error().why};
+    }
+    live.follow_[c].emplace(std::move(*follower));
   }
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     live.live_[c].frames.skeleton = spec.characters[c].motion.skeleton;
@@ -125,11 +146,18 @@ void LiveWorld::SetLivePose(int c, const PoseFrame& frame, double rate) {
   const Transform& place = placements_[c];
   pose.translations[0] = place.Apply(frame.root);
   pose.rotations[0] = (place.rotation * frame.rotations[0]).normalized();
+  l.time = started ? 0.0 : l.time + 1.0 / rate;
   if (ls_[c]) {
     // a new performer starts the policy afresh (contact states, x); the example runs on the
-    // simulation's clock
+    // simulation's clock, or where the recognizer following the performer says it is
     if (started) ls_[c]->Reset();
-    pose = ls_[c]->Apply(pose, time(), started ? 0.0 : 1.0 / rate);
+    const double dt = started ? 0.0 : 1.0 / rate;
+    if (follow_[c]) {
+      if (started) follow_[c]->Reset();
+      pose = ls_[c]->ApplyAtExampleTime(pose, follow_[c]->Push(pose, l.time), dt);
+    } else {
+      pose = ls_[c]->Apply(pose, time(), dt);
+    }
   }
   if (l.frames.num_frames >= kLiveFrames) {
     l.frames.translations.erase(l.frames.translations.begin(), l.frames.translations.begin() + nj);

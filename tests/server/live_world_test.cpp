@@ -6,6 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tandem/anim/sampling.h"
+#include "tandem/recognition/example_clock.h"
+#include "tandem/recognition/features.h"
 #include "test_scene.h"
 
 namespace tandem::server {
@@ -156,6 +159,73 @@ TEST(LiveWorld, LsPolicyComposesAndRepairsEveryPerformerFrame) {
   }
   EXPECT_GT(before, 0.3);  // the walker's hand is far from the grip
   EXPECT_LT(worst, 0.01);
+}
+
+// Issue 5: a recognizer following the live performer drives q_exp. The character's example is
+// a shared Bandai take raising the right hand; the performer streams the same take 1.4 times as
+// fast. While the clock follows, the policy's example time is where the performer is in it.
+TEST(LiveWorld, RecognizedPhaseDrivesTheExampleOfALivePerformer) {
+  auto read = io::ReadBvh(testing::MocapDir() / "bandai2_raise-up-right-hand_normal_001.bvh");
+  ASSERT_TRUE(read) << read.error().message();
+  const anim::Motion& clip = read->motion;
+  // the model, as `tandem recognize train` would make it from this one take
+  auto track = recognition::ComputeFeatures(clip, {}, "raise");
+  ASSERT_TRUE(track) << track.error().message();
+  const auto [first, last] = recognition::ActiveRange(*track);
+  const std::vector<recognition::ActionExample> examples = {{"raise", *track, first, last}};
+  auto model = recognition::TrainRecognizer(examples, {}, {}, {});
+  ASSERT_TRUE(model) << model.error().message();
+  // the character: the take itself, its LS example the take (leading pose dropped)
+  auto setup = control::PrepareCharacter("actor", clip);
+  ASSERT_TRUE(setup) << setup.error().message();
+  setup->controller = control::ControllerKind::kKinematic;
+  control::LsPolicySpec ls{.body = setup->body,
+                           .skeleton = setup->motion.skeleton,
+                           .reference = setup->motion.frame(0),
+                           .example = setup->motion};
+  setup->ls = std::move(ls);
+  control::SimulationSpec spec;
+  spec.characters.push_back(std::move(*setup));
+  const double lead = anim::LeadingPoseFrames(clip) / clip.frame_rate;
+  const double floor = anim::EstimateFloorHeight(spec.characters[0].body, clip);
+  std::vector<std::optional<recognition::PhaseFollowerSpec>> follow(1);
+  follow[0] =
+      recognition::PhaseFollowerSpec{.model = *model, .action = "raise", .clock_origin = lead};
+  auto live = LiveWorld::Create(std::move(spec), {Transform{Quat::Identity(), Vec3(0, 0, -floor)}},
+                                std::move(follow));
+  ASSERT_TRUE(live) << live.error().message();
+  ASSERT_NE(live->follower(0), nullptr);
+  // the performer at 1.4x, one frame per capture frame
+  const double tempo = 1.4;
+  std::vector<double> errors;
+  int frames = 0;
+  for (int i = 0; lead + tempo * i / clip.frame_rate <= clip.duration(); ++i, ++frames) {
+    const anim::Pose pose = anim::SampleMotion(clip, lead + tempo * i / clip.frame_rate);
+    PoseFrame frame{.seq = static_cast<std::uint32_t>(i),
+                    .root = pose.translations[0],
+                    .rotations = pose.rotations};
+    live->SetLivePose(0, frame, clip.frame_rate);
+    const control::LsFrame* lf = live->ls_frame(0);
+    ASSERT_NE(lf, nullptr);
+    if (live->follower(0)->clock().following()) {
+      errors.push_back(std::abs(lf->example_time - tempo * i / clip.frame_rate));
+    }
+    if (i % 10 == 0) live->Step();
+  }
+  ASSERT_GT(static_cast<int>(errors.size()), frames / 3);
+  std::sort(errors.begin(), errors.end());
+  const double median = errors[errors.size() / 2];
+  const double p90 = errors[static_cast<std::size_t>(0.9 * (errors.size() - 1))];
+  RecordProperty("median_s", std::to_string(median));
+  RecordProperty("p90_s", std::to_string(p90));
+  EXPECT_LT(median, 0.1);
+  EXPECT_LT(p90, 0.15);
+  // a follower for a character without an LS policy is refused, naming it
+  std::vector<std::optional<recognition::PhaseFollowerSpec>> stray(1);
+  stray[0] = recognition::PhaseFollowerSpec{.model = *model, .action = "raise"};
+  auto refused = LiveWorld::Create(testing::WalkSpec(1), {}, std::move(stray));
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().where.find("actor"), std::string::npos) << refused.error().message();
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
 #include "tandem/physics/world.h"
+#include "tandem/recognition/example_clock.h"
 #include "tandem/server/protocol.h"
 #include "tandem/server/state_json.h"
 
@@ -34,8 +35,11 @@ class LiveWorld {
  public:
   // `placements` is empty or (ncharacters): performer frame -> world, applied to streamed roots
   // (the scene's yaw and offset with the capture's floor lowered to z = 0; see docs/protocol.md).
-  static Result<LiveWorld> Create(control::SimulationSpec spec,
-                                  std::vector<Transform> placements = {});
+  // `follow` is empty or (ncharacters): for an LS character, a recognizer that follows its
+  // performer and gives q_exp's time (unset: the example's own clock, the simulation's time).
+  static Result<LiveWorld> Create(
+      control::SimulationSpec spec, std::vector<Transform> placements = {},
+      std::vector<std::optional<recognition::PhaseFollowerSpec>> follow = {});
 
   int num_characters() const { return sim_->num_characters(); }
   // The scene with the server's projectiles added to its objects.
@@ -57,6 +61,11 @@ class LiveWorld {
   // target is the composed and repaired pose (control/ls_policy.h). What the last frame's
   // policy did, or null for a character without one or before its first frame.
   const control::LsFrame* ls_frame(int character) const;
+  // The recognizer following a character's performer (q_exp's time), or null for a character
+  // without one.
+  const recognition::PhaseFollower* follower(int character) const {
+    return follow_[character] ? &*follow_[character] : nullptr;
+  }
   // Seq of the last performer frame in the target, or -1.
   std::int64_t live_seq(int character) const { return live_[character].seq; }
 
@@ -90,6 +99,7 @@ class LiveWorld {
     bool active = false;
     std::int64_t seq = -1;
     anim::Motion frames;  // the last few frames, for velocities
+    double time = 0;      // [s] the performer's own clock: 1 / rate per frame since it started
   };
   struct Push {
     int character = 0, body = 0;
@@ -100,8 +110,9 @@ class LiveWorld {
   std::optional<control::Simulation> sim_;
   std::vector<Transform> placements_;
   std::vector<Live> live_;
-  std::vector<std::optional<control::LsPolicy>> ls_;    // (ncharacters)
-  std::optional<physics::KinematicState> live_target_;  // scratch for UpdateTarget
+  std::vector<std::optional<control::LsPolicy>> ls_;               // (ncharacters)
+  std::vector<std::optional<recognition::PhaseFollower>> follow_;  // (ncharacters)
+  std::optional<physics::KinematicState> live_target_;             // scratch for UpdateTarget
   std::vector<Push> pushes_;
   std::vector<LiveEvent> events_;
   int first_projectile_ = 0;

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,6 +27,7 @@
 #include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
 #include "tandem/core/math.h"
+#include "tandem/recognition/example_clock.h"
 #include "tandem/server/protocol.h"
 
 namespace tandem::server {
@@ -49,10 +51,12 @@ class LiveDriver {
 struct ServerSpec {
   control::SimulationSpec simulation;
   std::vector<Transform> placements;  // empty or (ncharacters), see LiveWorld::Create
-  std::string host = "127.0.0.1";     // the address to bind; loopback unless asked otherwise
-  int port = 8080;                    // 0: the system picks a free port (see Server::port)
-  std::filesystem::path viewer_dir;   // files served over HTTP; empty: no viewer
-  double publish_rate = 60;           // [Hz] state messages to viewers, (0, 1000]
+  // empty or (ncharacters): recognizers driving LS characters' q_exp, see LiveWorld::Create
+  std::vector<std::optional<recognition::PhaseFollowerSpec>> ls_follow;
+  std::string host = "127.0.0.1";    // the address to bind; loopback unless asked otherwise
+  int port = 8080;                   // 0: the system picks a free port (see Server::port)
+  std::filesystem::path viewer_dir;  // files served over HTTP; empty: no viewer
+  double publish_rate = 60;          // [Hz] state messages to viewers, (0, 1000]
   // also publish at the first step after a performer frame entered the target (latency), at
   // most once per `min_publish_interval` [s]
   bool publish_on_input = true;
