@@ -257,6 +257,7 @@ FeatureTrack SliceTrack(const FeatureTrack& track, int first, int last) {
   FeatureTrack out;
   out.frame_rate = track.frame_rate;
   out.height = track.height;
+  out.floor = track.floor;
   out.num_frames = track.num_frames == 0 ? 0 : last - first + 1;
   out.start_time = track.start_time + first / track.frame_rate;
   out.values.assign(track.values.begin() + static_cast<std::ptrdiff_t>(first) * kFeatureSize,

@@ -100,6 +100,7 @@ TEST(FeaturesTest, ActiveRangeCutsStandingStill) {
   const FeatureTrack slice = SliceTrack(*track, first, last);
   EXPECT_EQ(slice.num_frames, last - first + 1);
   EXPECT_NEAR(slice.start_time, track->start_time + first / 30.0, 1e-12);
+  EXPECT_EQ(slice.floor, track->floor);
   EXPECT_EQ(slice.frame(0)[5], track->frame(first)[5]);
 }
 
