@@ -165,14 +165,18 @@ class PhaseFollowerTest : public ::testing::Test {
 
   // The clip after its leading pose, performed at `tempo` (performance time s is clip time
   // lead + tempo s), streamed at the capture's rate.
-  static Figures Track(double tempo) {
-    const anim::Motion& clip = *clip_;
+  static Figures Track(double tempo) { return Track(*clip_, *model_, tempo); }
+  static Figures Track(const anim::Motion& clip, const RecognizerModel& model, double tempo,
+                       double velocity_weight = PhaseFollowerSpec{}.velocity_weight) {
     const int lead = anim::LeadingPoseFrames(clip);
     const double lead_time = lead / clip.frame_rate;
-    PhaseFollowerSpec spec{.model = *model_, .action = "raise", .floor = std::nullopt};
+    PhaseFollowerSpec spec{.model = model,
+                           .action = model.actions[0].name,
+                           .floor = std::nullopt,
+                           .velocity_weight = velocity_weight};
     auto follower = PhaseFollower::Create(spec, clip.skeleton, clip.frame(lead), "performance");
     EXPECT_TRUE(follower.ok()) << follower.error().message();
-    const ActionModel& action = model_->actions[0];
+    const ActionModel& action = model.actions[0];
     const double first = action.start_time;
     const double last = action.start_time + (action.source_frames - 1) / action.frame_rate;
     std::vector<double> errors;
@@ -218,6 +222,47 @@ TEST_F(PhaseFollowerTest, TracksTheExampleTimeAtOtherTempos) {
     EXPECT_GT(f.followed, 0.6) << tempo;
     EXPECT_LT(f.median, 0.1) << tempo;
     EXPECT_LT(f.p90, 0.15) << tempo;
+  }
+}
+
+// The same on other takes of the shared set, which did not choose the clock's constants (the
+// raise above did), and with the recognizer's own match (velocity_weight 0) for the record
+// (docs/recognition.md has the table). Asserted on the takes whose phase is unambiguous; the
+// wave repeats its swing, and another cycle of it matches as well as the true one.
+TEST_F(PhaseFollowerTest, OtherTakesAndTheRecognizersOwnMatch) {
+  const struct {
+    const char* name;
+    bool repeats;
+  } takes[] = {{"bandai2_raise-up-both-hands_normal_001.bvh", false},
+               {"bandai1_guide_normal_001.bvh", false},
+               {"bandai2_wave-right-hand_normal_001.bvh", true}};
+  for (const auto& take : takes) {
+    auto read = io::ReadBvh(testing::MocapDir() / take.name);
+    ASSERT_TRUE(read.ok()) << read.error().message();
+    auto track = ComputeFeatures(read->motion, {}, take.name);
+    ASSERT_TRUE(track.ok());
+    const auto [first, last] = ActiveRange(*track);
+    const std::vector<ActionExample> examples = {{"action", *track, first, last}};
+    auto model = TrainRecognizer(examples, {}, {}, {});
+    ASSERT_TRUE(model.ok()) << model.error().message();
+    for (double weight : {5.0, 0.0}) {
+      for (double tempo : {0.7, 1.4}) {
+        const Figures f = Track(read->motion, *model, tempo, weight);
+        char text[200];
+        std::snprintf(text, sizeof text,
+                      "%s weight %.0f tempo %.1f: median %.3f s, p90 %.3f s, max %.3f s, "
+                      "followed %.0f %%",
+                      take.name, weight, tempo, f.median, f.p90, f.worst, 100 * f.followed);
+        RecordProperty(std::string(take.name) + "_w" + std::to_string(static_cast<int>(weight)) +
+                           "_t" + std::to_string(static_cast<int>(tempo * 10)),
+                       text);
+        std::printf("%s\n", text);
+        if (weight > 0 && !take.repeats) {
+          EXPECT_LT(f.median, 0.1) << text;
+          EXPECT_LT(f.p90, 0.15) << text;
+        }
+      }
+    }
   }
 }
 
