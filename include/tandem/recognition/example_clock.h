@@ -55,7 +55,7 @@ struct ExampleClockOptions {
   double rate_gain = 0.02;     // [0, 1): share of the error per frame taken into the tempo
   double min_rate = 0.25;      // (0, max_rate]: slowest tempo followed [-]
   double max_rate = 3.0;       // fastest tempo followed [-]
-  double gate = 0.4;           // [s] > 0: a match further from the prediction is an outlier
+  double gate = 0.4;           // [s] > 0: an estimate further from the prediction is far
   int relock_frames = 6;       // >= 1: far estimates in a row that move the clock to them
   double window = 0.4;         // [s] > 0: the estimate is the median of the matches this recent
   int min_votes = 3;           // >= 1: matches in the window needed to lock on
