@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <vector>
 
 #include "mocap_data.h"
 #include "tandem/anim/body_model.h"
@@ -18,6 +19,7 @@
 #include "tandem/control/ls_policy.h"
 #include "tandem/io/bvh.h"
 #include "tandem/recognition/dtw.h"
+#include "tandem/recognition/example_clock.h"
 #include "tandem/recognition/recognizer.h"
 
 namespace {
@@ -188,6 +190,36 @@ void BM_LsPolicyApply(benchmark::State& state) {
   state.counters["iterations_last"] = policy->last().iterations;
 }
 BENCHMARK(BM_LsPolicyApply)->Unit(benchmark::kMicrosecond);
+
+// What follows a performer for q_exp's time (recognition/example_clock.h), per 30 Hz performer
+// pose as `tandem serve` runs it: features of the pose, the recognizer with the fixture's
+// actions (10 or 11), the phase match and the clock. Performer: the happy byebye, following the
+// byebye action; after each pass over the clip the follower starts over.
+void BM_PhaseFollowerPush(benchmark::State& state) {
+  const Fixture& d = Data();
+  const anim::Motion performer = LoadMotion("bandai1_byebye_happy_001.bvh");
+  recognition::PhaseFollowerSpec spec{
+      .model = FirstActions(d.model, state.range(0)), .action = "byebye", .floor = std::nullopt};
+  auto follower =
+      recognition::PhaseFollower::Create(spec, performer.skeleton, performer.frame(0), "bench");
+  if (!follower) {
+    state.SkipWithError(follower.error().message().c_str());
+    return;
+  }
+  const anim::Motion poses = anim::ResampleMotion(performer, 30.0);
+  std::vector<anim::Pose> frames;
+  for (int f = 0; f < poses.num_frames; ++f) frames.push_back(poses.frame(f));
+  std::size_t f = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(follower->Push(frames[f], static_cast<double>(f) / 30.0));
+    if (++f == frames.size()) {
+      f = 0;
+      follower->Reset();
+    }
+  }
+  state.counters["actions"] = static_cast<double>(spec.model.actions.size());
+}
+BENCHMARK(BM_PhaseFollowerPush)->Arg(10)->Arg(11)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
