@@ -166,12 +166,14 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
     f.performer[e] = spec_.performer_constrained ? (*spec_.performer_constrained)[e] : contact_[e];
   }
 
-  // 2. the character's: the example's constraints that hold now
-  f.character.assign(ne, 0);
-  for (const LsConstraint& c : spec_.constraints) {
-    if (f.example_time < c.start || f.example_time > c.end) continue;
-    f.character[EffectorIndex(c.effector)] = 1;
+  // 2. the character's: the example's constraints that hold now (steps 4 and 5 use them too)
+  active_.clear();
+  for (std::size_t i = 0; i < spec_.constraints.size(); ++i) {
+    const LsConstraint& c = spec_.constraints[i];
+    if (f.example_time >= c.start && f.example_time <= c.end) active_.push_back(i);
   }
+  f.character.assign(ne, 0);
+  for (std::size_t i : active_) f.character[EffectorIndex(spec_.constraints[i].effector)] = 1;
 
   // 3. x, smoothed (the first frame starts at its target: nothing to pop from)
   const std::vector<double> target = LsWeights(sk, joints_, f.performer, f.character);
@@ -191,9 +193,9 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
   // the thorax, extra spine segments) keep the body model's rotation: the simulated body is
   // rigid there, so a shoulder moved by the performer's clavicle or spine would put the
   // simulated hand off the bar by as much as it moved
-  for (const LsConstraint& c : spec_.constraints) {
-    if (f.example_time < c.start || f.example_time > c.end) continue;
-    for (int a = sk.parents[joints_[EffectorIndex(c.effector)]]; a >= 0; a = sk.parents[a]) {
+  for (std::size_t i : active_) {
+    const int effector_joint = joints_[EffectorIndex(spec_.constraints[i].effector)];
+    for (int a = sk.parents[effector_joint]; a >= 0; a = sk.parents[a]) {
       const int b = body.joint_to_body[a];
       if (b >= 0 && body.bodies[b].joint != a) q_hat.rotations[a] = spec_.reference.rotations[a];
     }
@@ -203,8 +205,8 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
   f.targets.clear();
   f.target_effectors.clear();
   std::vector<Transform> example_w;
-  for (const LsConstraint& c : spec_.constraints) {
-    if (f.example_time < c.start || f.example_time > c.end) continue;
+  for (std::size_t i : active_) {
+    const LsConstraint& c = spec_.constraints[i];
     const std::size_t e = EffectorIndex(c.effector);
     Vec3 goal;
     if (c.target_w) {

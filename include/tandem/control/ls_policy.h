@@ -115,6 +115,7 @@ class LsPolicy {
   std::vector<double> x_;              // (njoints)
   LsFrame last_;
   // scratch
+  std::vector<std::size_t> active_;  // indices of the constraints holding at this frame
   std::vector<Transform> world_;
   anim::Pose start_;
 };
