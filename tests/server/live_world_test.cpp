@@ -161,6 +161,56 @@ TEST(LiveWorld, LsPolicyComposesAndRepairsEveryPerformerFrame) {
   EXPECT_LT(worst, 0.01);
 }
 
+// A live walker drives a KD character hanging from a grip (examples/hang_physical.toml's setup,
+// built by hand): the policy repairs every performer frame onto the bar and the grip, not the
+// hand's servo, carries the body, so it hangs below the bar the whole time.
+TEST(LiveWorld, LivePerformerDrivesACharacterHangingFromAGrip) {
+  control::SimulationSpec spec = testing::WalkSpec(1);
+  control::CharacterSetup& setup = spec.characters[0];
+  auto example = io::ReadBvh(testing::SourceDir() / "examples" / "hang_swing.bvh");
+  ASSERT_TRUE(example) << example.error().message();
+  const Vec3 bar(0, 0, 2.24);
+  control::LsPolicySpec ls;
+  ls.body = setup.body;
+  ls.skeleton = setup.motion.skeleton;
+  ls.reference = setup.motion.frame(0);
+  ls.example = example->motion;
+  ls.example.skeleton = ls.skeleton;
+  ls.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
+  ls.constraints.push_back({.effector = anim::Segment::kHandLeft,
+                            .start = 0,
+                            .end = ls.example.duration(),
+                            .target_w = bar});
+  // the scene's motion (and so the start state) is the composed and repaired walk, as
+  // apps/scene_setup.cpp makes it: the character starts hanging
+  auto policy = control::LsPolicy::Create(ls);
+  ASSERT_TRUE(policy) << policy.error().message();
+  setup.motion = control::ApplyLsPolicy(*policy, setup.motion);
+  setup.ls = std::move(ls);
+  setup.controller = control::ControllerKind::kKd;
+  const int hand = setup.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  setup.grips.push_back({.body = hand, .target_w = bar});
+  auto live = LiveWorld::Create(std::move(spec));
+  ASSERT_TRUE(live) << live.error().message();
+  const anim::Motion& clip = testing::WalkClip();
+  const int first = anim::LeadingPoseFrames(clip);
+  const double step = 1.0 / clip.frame_rate;
+  double worst = 0, lowest = 1e9;
+  for (int f = 0; f < 45; ++f) {
+    live->SetLivePose(0, FrameOf(clip, first + f, f), clip.frame_rate);
+    for (int s = 0; s < static_cast<int>(step / live->spec().timestep); ++s) {
+      live->Step();
+      const control::CharacterMetrics& m = live->simulation().metrics(0);
+      ASSERT_EQ(m.grip_errors.size(), 1u);
+      worst = std::max(worst, m.grip_errors[0]);
+      lowest = std::min(lowest, m.root_height);
+    }
+  }
+  EXPECT_LT(worst, 0.01) << "the wrist left the bar";
+  EXPECT_GT(lowest, 1.0) << "the body is not hanging";
+  EXPECT_FALSE(live->simulation().metrics(0).has_fallen);
+}
+
 // Issue 5: a recognizer following the live performer drives q_exp. The character's example is
 // a shared Bandai take raising the right hand; the performer streams the same take 1.4 times as
 // fast. While the clock follows, the policy's example time is where the performer is in it.
