@@ -64,11 +64,6 @@ std::pair<int, int> FramesOf(const FeatureTrack& track, const io::ClipSegmentSpe
   return {first, last};
 }
 
-// [s] the time in the example's BVH of a recognition's matched example frame.
-double ExampleTime(const recognition::ActionModel& action, const recognition::Recognition& r) {
-  return action.start_time + r.example_frame / action.frame_rate;
-}
-
 Result<recognition::RecognizerModel> LoadModel(const std::string& file) {
   auto text = io::ReadFile(file, kMaxModelBytes);
   if (!text) return text.error();
@@ -173,15 +168,16 @@ int RunPerformance(const RecognizeArgs& args) {
     double confidence = 0;
     while (g < track->num_frames && out[g].action == action) confidence += out[g++].confidence;
     if (action >= 0) {
-      events.push_back({{"action", model->actions[action].name},
-                        {"onset", track->start_time + f / track->frame_rate},
-                        {"end", track->start_time + (g - 1) / track->frame_rate},
-                        {"phase_at_onset", out[f].phase},
-                        // where q_exp is: the matched frame's time in the example's BVH
-                        {"example_time_at_onset", ExampleTime(model->actions[action], out[f])},
-                        {"example_time_at_end", ExampleTime(model->actions[action], out[g - 1])},
-                        {"phase_at_end", out[g - 1].phase},
-                        {"mean_confidence", confidence / (g - f)}});
+      events.push_back(
+          {{"action", model->actions[action].name},
+           {"onset", track->start_time + f / track->frame_rate},
+           {"end", track->start_time + (g - 1) / track->frame_rate},
+           {"phase_at_onset", out[f].phase},
+           // where q_exp is: the matched frame's time in the example's BVH
+           {"example_time_at_onset", model->actions[action].ExampleTime(out[f].example_frame)},
+           {"example_time_at_end", model->actions[action].ExampleTime(out[g - 1].example_frame)},
+           {"phase_at_end", out[g - 1].phase},
+           {"mean_confidence", confidence / (g - f)}});
     }
     f = g;
   }

@@ -19,7 +19,7 @@ ExampleClock::ExampleClock(const ActionModel& model, int action, const ExampleCl
     : options_(options),
       action_(action),
       first_(model.start_time),
-      last_(model.start_time + std::max(0, model.source_frames - 1) / model.frame_rate),
+      last_(model.ExampleTime(std::max(0, model.source_frames - 1))),
       frame_rate_(model.frame_rate),
       start_time_(start_time) {
   TANDEM_ASSERT(options.Validate(), "invalid ExampleClockOptions");

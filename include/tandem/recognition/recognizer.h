@@ -90,6 +90,10 @@ struct ActionModel {
   std::vector<int> frames;                    // (n) index of each kept frame in the example clip
   std::array<double, kNumMasks> threshold{};  // tau_k per effector set D (index = mask); 0: D
                                               // cannot be used for this action (empty set)
+
+  // [s] the time in the example's BVH of example frame `frame` (Recognition::example_frame):
+  // where q_exp is
+  double ExampleTime(int frame) const { return start_time + frame / frame_rate; }
 };
 
 struct RecognizerModel {
