@@ -235,6 +235,36 @@ TEST_F(CliTest, PhysicalHangHoldsTheBarAndSwingsWhenHit) {
   EXPECT_GT(after_hit, 1.5 * before_hit) << "the ball did not swing the body";
 }
 
+// examples/hang_follow.toml: the performer waves 1.5 s later and at 0.8 times the tempo of the
+// example's wave; while the recognizer follows, q_exp's time is where the performer is in the
+// example (the example's own clock would be 1.8-2.4 s off over the same frames).
+TEST_F(CliTest, HangFollowScenarioTracksThePerformersWave) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "hang_follow.toml";
+  const CliRun r =
+      Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& ls = j["characters"][0]["ls"];
+  ASSERT_TRUE(ls.is_object()) << r.out;
+  EXPECT_EQ(ls["example_clock"], "recognizer");
+  EXPECT_LT(ls["constraint_error_max_m"].get<double>(), 0.01);
+  const auto times = ls["example_times"].get<std::vector<double>>();
+  const auto followed = ls["followed"].get<std::vector<int>>();
+  ASSERT_EQ(times.size(), followed.size());
+  const double rate = 30;  // stand_wave_late.bvh
+  std::vector<double> errors;
+  for (std::size_t f = 0; f < times.size(); ++f) {
+    if (!followed[f]) continue;
+    const double performer_in_example = std::max(0.0, 0.8 * (f / rate - 1.5));
+    errors.push_back(std::abs(times[f] - performer_in_example));
+  }
+  // the wave is performed over 2.75-6.0 s: most of it followed
+  ASSERT_GT(errors.size(), 60u);
+  std::sort(errors.begin(), errors.end());
+  EXPECT_LT(errors[errors.size() / 2], 0.1);
+  EXPECT_LT(errors.back(), 0.3);
+}
+
 TEST_F(CliTest, HangScenarioErrorsNameTheTable) {
   const fs::path examples = tandem::testing::SourceDir() / "examples";
   const fs::path scene = dir_ / "hang.toml";
