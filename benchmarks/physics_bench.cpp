@@ -352,6 +352,46 @@ void WindowedSteps(benchmark::State& state, const mjModel* m, mjData* d, int win
   state.counters["nv"] = m->nv;
 }
 
+// World::Step of a limp character held by its left hand (`grip`) or not, its lowest point `lift`
+// [m] above the floor: in the air (no contacts: without the grip MuJoCo skips its constraint solver),
+// or on its feet (contacts: the solver runs either way, and the grip adds 3 rows to it). Windows
+// of 100 steps from the same state (0.1 s: the body neither lands nor collapses).
+void BM_WorldStepGrip(benchmark::State& state, double lift, bool grip) {
+  physics::WorldSpec spec;
+  spec.characters.push_back(physics::CharacterSpec{.name = "actor0", .body = Walk().body});
+  physics::KinematicState pose = physics::SampleKinematicState(Walk().body, PlacedWalk(0), 1.0);
+  // `lift` is the height of the body's lowest point (0: standing on the floor, a millimetre in)
+  double lowest = INFINITY;
+  for (int b = 0; b < Walk().body.num_bodies(); ++b) {
+    lowest = std::min(lowest, anim::LowestPoint(Walk().body.bodies[b], pose.bodies_w[b]));
+  }
+  for (Transform& t : pose.bodies_w) t.translation.z() += lift - lowest - 0.001;
+  std::fill(pose.linear_velocities_w.begin(), pose.linear_velocities_w.end(), Vec3::Zero());
+  std::fill(pose.angular_velocities_w.begin(), pose.angular_velocities_w.end(), Vec3::Zero());
+  const int hand = Walk().body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  if (grip) {
+    spec.grips.push_back(physics::GripSpec{
+        .character = 0, .body = hand, .target_w = pose.bodies_w[hand].translation});
+  }
+  auto world = physics::World::Create(spec);
+  if (!world) Die(world.error().message());
+  int k = 100;
+  std::int64_t contacts = 0;
+  for (auto _ : state) {
+    if (k++ == 100) {
+      state.PauseTiming();
+      world->SetCharacterState(0, pose);
+      state.ResumeTiming();
+      k = 1;
+    }
+    world->Step();
+    contacts += static_cast<std::int64_t>(world->Contacts().size());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["contacts"] =
+      benchmark::Counter(static_cast<double>(contacts), benchmark::Counter::kAvgIterations);
+}
+
 void BM_RawTandemWalkReplay(benchmark::State& state) { ReplaySteps(state, CachedRecording(1), 1); }
 
 void BM_RawTandemStanding(benchmark::State& state) {
@@ -738,6 +778,18 @@ int main(int argc, char** argv) {
   Register("RawMjStep/tandem/walk_replay", BM_RawTandemWalkReplay)->Unit(us);
   Register("RawMjStep/tandem/standing", BM_RawTandemStanding)->Unit(us);
   Register("RawMjStep/cmu_humanoid/standing", BM_RawCmuHumanoid)->Unit(us);
+  Register("WorldStep/in_air", [](benchmark::State& s) {
+    BM_WorldStepGrip(s, 2.0, false);
+  })->Unit(us);
+  Register("WorldStep/in_air_gripping", [](benchmark::State& s) {
+    BM_WorldStepGrip(s, 2.0, true);
+  })->Unit(us);
+  Register("WorldStep/standing", [](benchmark::State& s) {
+    BM_WorldStepGrip(s, 0.0, false);
+  })->Unit(us);
+  Register("WorldStep/standing_gripping", [](benchmark::State& s) {
+    BM_WorldStepGrip(s, 0.0, true);
+  })->Unit(us);
   Register("Pipeline/kd_alpha0.5", [](benchmark::State& s) { BM_Pipeline(s, 1, false); })->Unit(us);
   Register("Pipeline/kd_y1", [](benchmark::State& s) { BM_Pipeline(s, 1, true); })->Unit(us);
   Register("Loop/kd_alpha0.5", BM_LoopBreakdown)->Unit(us);
