@@ -222,8 +222,7 @@ Result<FeatureTrack> ComputeFeatures(const anim::Motion& source_motion,
       FeatureStream::Create(motion.skeleton, motion.frame(0), options, std::nullopt, source);
   if (!stream) return stream.error();
   const double floor = anim::EstimateFloorHeight(stream->body(), motion);
-  stream = FeatureStream::Create(motion.skeleton, motion.frame(0), options, floor, source);
-  if (!stream) return stream.error();
+  stream->SetFloor(floor);
 
   FeatureTrack track;
   track.frame_rate = motion.frame_rate;

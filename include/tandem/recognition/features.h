@@ -125,6 +125,12 @@ class FeatureStream {
   // Forgets the previous pose, the contact states and the clock (a new performance); H and a
   // given floor are kept, a floor taken from the first pose is taken again.
   void Reset();
+  // Gives the floor [m] from now on, as if given at creation (a clip's estimate, which needs the
+  // stream's body model first).
+  void SetFloor(double floor) {
+    floor_given_ = true;
+    floor_ = floor;
+  }
 
   double height() const { return height_; }  // [m] H
   double floor() const { return floor_; }    // [m] (after the first pose when not given)
