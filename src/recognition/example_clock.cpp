@@ -49,6 +49,12 @@ double ExampleClock::Lock(double matched) {
   return time_;
 }
 
+double ExampleClock::Unfollowed(double dt) const {
+  // coast at the last tempo through a short dropout, then the fallback tempo
+  const double coasting = locked_ ? std::clamp(options_.coast - since_followed_, 0.0, dt) : 0.0;
+  return time_ + rate_ * coasting + options_.fallback_rate * (dt - coasting);
+}
+
 double ExampleClock::Update(const Recognition& r, double t) {
   const double dt = started_ ? std::max(0.0, t - t_) : 0.0;
   started_ = true;
@@ -56,9 +62,7 @@ double ExampleClock::Update(const Recognition& r, double t) {
   // the window of recent matches (older ones out, even while not recognized)
   std::erase_if(window_, [&](const auto& m) { return m.first < t - options_.window; });
   const auto fallback = [&] {
-    // coast at the last tempo through a short dropout, then the fallback tempo
-    const double coasting = locked_ ? std::clamp(options_.coast - since_followed_, 0.0, dt) : 0.0;
-    time_ += rate_ * coasting + options_.fallback_rate * (dt - coasting);
+    time_ = Unfollowed(dt);
     since_followed_ += dt;
     if (since_followed_ >= options_.coast) locked_ = false;
     following_ = false;
@@ -101,8 +105,7 @@ double ExampleClock::Update(const Recognition& r, double t) {
 double ExampleClock::TimeAt(double t) const {
   const double dt = std::max(0.0, t - t_);
   if (following_) return std::min(time_ + rate_ * dt, last_);
-  const double coasting = locked_ ? std::clamp(options_.coast - since_followed_, 0.0, dt) : 0.0;
-  return time_ + rate_ * coasting + options_.fallback_rate * (dt - coasting);
+  return Unfollowed(dt);
 }
 
 Result<PhaseFollower> PhaseFollower::Create(const PhaseFollowerSpec& spec,

@@ -94,6 +94,8 @@ class ExampleClock {
 
  private:
   double Lock(double matched);
+  // [s] the example time dt [s] after the last Update while the action is not followed
+  double Unfollowed(double dt) const;
 
   ExampleClockOptions options_;
   int action_ = 0;
