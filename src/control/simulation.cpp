@@ -106,6 +106,11 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   sim.touched_.resize(n);
   sim.fallen_.assign(n, false);
   sim.aimed_done_.assign(sim.spec_.aimed_launches.size(), false);
+  // the world's grips are the characters' in order (see the WorldSpec above)
+  for (int c = 0, g = 0; c < n; ++c) {
+    sim.first_grip_.push_back(g);
+    g += static_cast<int>(sim.spec_.characters[c].grips.size());
+  }
   for (int c = 0; c < n; ++c) {
     const CharacterSetup& setup = sim.spec_.characters[c];
     sim.controllers_.emplace_back();
@@ -149,11 +154,12 @@ void Simulation::Step() {
   }
 
   // grips take hold and let go on their schedule
-  for (int c = 0, g = 0; c < num_characters(); ++c) {
-    for (const GripSetup& grip : spec_.characters[c].grips) {
-      const bool holds = grip.start <= t_next && t_next < grip.end;
-      if (holds != world_.grip_active(g)) world_.SetGrip(g, holds);
-      ++g;
+  for (int c = 0; c < num_characters(); ++c) {
+    const std::vector<GripSetup>& grips = spec_.characters[c].grips;
+    for (std::size_t g = 0; g < grips.size(); ++g) {
+      const int grip = first_grip_[c] + static_cast<int>(g);
+      const bool holds = grips[g].start <= t_next && t_next < grips[g].end;
+      if (holds != world_.grip_active(grip)) world_.SetGrip(grip, holds);
     }
   }
 
@@ -251,11 +257,9 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   m.root_height = s.bodies.bodies_w[0].translation.z();
   m.target_root_height = target.bodies_w[0].translation.z();
   m.kinetic_energy = s.kinetic_energy;
-  int first_grip = 0;
-  for (int k = 0; k < c; ++k) first_grip += static_cast<int>(spec_.characters[k].grips.size());
   m.grip_errors.resize(setup.grips.size());
   for (std::size_t g = 0; g < setup.grips.size(); ++g) {
-    const int grip = first_grip + static_cast<int>(g);
+    const int grip = first_grip_[c] + static_cast<int>(g);
     m.grip_errors[g] = world_.grip_active(grip) ? world_.GripError(grip)
                                                 : std::numeric_limits<double>::quiet_NaN();
   }

@@ -152,6 +152,7 @@ class Simulation {
   std::vector<std::vector<bool>> was_in_contact_;
   std::vector<bool> fallen_;
   std::vector<bool> aimed_done_;
+  std::vector<int> first_grip_;  // (ncharacters) the world's index of each character's first grip
   std::vector<SimulationEvent> events_;
 };
 
