@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "cli_run.h"
+#include "error_spread.h"
 #include "mocap_data.h"
 #include "tandem/anim/body_model.h"
 #include "tandem/anim/sampling.h"
@@ -260,9 +261,9 @@ TEST_F(CliTest, HangFollowScenarioTracksThePerformersWave) {
   }
   // the wave is performed over 2.75-6.0 s: most of it followed
   ASSERT_GT(errors.size(), 60u);
-  std::sort(errors.begin(), errors.end());
-  EXPECT_LT(errors[errors.size() / 2], 0.1);
-  EXPECT_LT(errors.back(), 0.3);
+  const tandem::testing::ErrorSpread spread = tandem::testing::SpreadOf(errors);
+  EXPECT_LT(spread.median, 0.1);
+  EXPECT_LT(spread.max, 0.3);
 }
 
 TEST_F(CliTest, HangScenarioErrorsNameTheTable) {
@@ -350,13 +351,11 @@ TEST_F(LsRecognizerCliTest, TheRecognizedPhaseDrivesTheExample) {
     if (followed[i]) errors.push_back(std::abs(times[i] - kTempo * i / frame_rate_));
   }
   ASSERT_GT(errors.size(), times.size() / 3) << r.out;
-  std::sort(errors.begin(), errors.end());
-  const double median = errors[errors.size() / 2];
-  const double p90 = errors[static_cast<std::size_t>(0.9 * (errors.size() - 1))];
-  RecordProperty("median_s", std::to_string(median));
-  RecordProperty("p90_s", std::to_string(p90));
-  EXPECT_LT(median, 0.1);
-  EXPECT_LT(p90, 0.15);
+  const tandem::testing::ErrorSpread spread = tandem::testing::SpreadOf(errors);
+  RecordProperty("median_s", std::to_string(spread.median));
+  RecordProperty("p90_s", std::to_string(spread.p90));
+  EXPECT_LT(spread.median, 0.1);
+  EXPECT_LT(spread.p90, 0.15);
   // before the recognizer has seen the raise, the example's own clock
   EXPECT_EQ(followed[0], 0);
   EXPECT_NEAR(times[3], 3 / frame_rate_, 1e-3);

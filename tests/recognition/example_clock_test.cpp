@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "error_spread.h"
 #include "mocap_data.h"
 #include "tandem/anim/sampling.h"
 #include "tandem/io/bvh.h"
@@ -178,7 +179,7 @@ class PhaseFollowerTest : public ::testing::Test {
     EXPECT_TRUE(follower.ok()) << follower.error().message();
     const ActionModel& action = model.actions[0];
     const double first = action.start_time;
-    const double last = action.start_time + (action.source_frames - 1) / action.frame_rate;
+    const double last = action.ExampleTime(action.source_frames - 1);
     std::vector<double> errors;
     int in_action = 0;
     for (int i = 0;; ++i) {
@@ -190,13 +191,12 @@ class PhaseFollowerTest : public ::testing::Test {
       ++in_action;
       if (follower->clock().following()) errors.push_back(std::abs(time - truth));
     }
+    const testing::ErrorSpread spread = testing::SpreadOf(errors);
     Figures out;
     out.followed = static_cast<double>(errors.size()) / std::max(1, in_action);
-    if (errors.empty()) return out;
-    std::sort(errors.begin(), errors.end());
-    out.median = errors[errors.size() / 2];
-    out.p90 = errors[static_cast<std::size_t>(0.9 * (errors.size() - 1))];
-    out.worst = errors.back();
+    out.median = spread.median;
+    out.p90 = spread.p90;
+    out.worst = spread.max;
     return out;
   }
 

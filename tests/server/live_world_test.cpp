@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "error_spread.h"
 #include "tandem/anim/sampling.h"
 #include "tandem/recognition/example_clock.h"
 #include "tandem/recognition/features.h"
@@ -263,13 +264,11 @@ TEST(LiveWorld, RecognizedPhaseDrivesTheExampleOfALivePerformer) {
     if (i % 10 == 0) live->Step();
   }
   ASSERT_GT(static_cast<int>(errors.size()), frames / 3);
-  std::sort(errors.begin(), errors.end());
-  const double median = errors[errors.size() / 2];
-  const double p90 = errors[static_cast<std::size_t>(0.9 * (errors.size() - 1))];
-  RecordProperty("median_s", std::to_string(median));
-  RecordProperty("p90_s", std::to_string(p90));
-  EXPECT_LT(median, 0.1);
-  EXPECT_LT(p90, 0.15);
+  const testing::ErrorSpread spread = testing::SpreadOf(errors);
+  RecordProperty("median_s", std::to_string(spread.median));
+  RecordProperty("p90_s", std::to_string(spread.p90));
+  EXPECT_LT(spread.median, 0.1);
+  EXPECT_LT(spread.p90, 0.15);
   // a follower for a character without an LS policy is refused, naming it
   std::vector<std::optional<recognition::PhaseFollowerSpec>> stray(1);
   stray[0] = recognition::PhaseFollowerSpec{.model = *model, .action = "raise"};
