@@ -102,6 +102,11 @@ double ExampleClock::Update(const Recognition& r, double t) {
   return time_;
 }
 
+std::optional<double> ExampleClock::Predicted(double t) const {
+  if (!locked_) return std::nullopt;
+  return std::clamp(TimeAt(t), first_, last_);
+}
+
 double ExampleClock::TimeAt(double t) const {
   const double dt = std::max(0.0, t - t_);
   if (following_) return std::min(time_ + rate_ * dt, last_);
@@ -126,6 +131,9 @@ Result<PhaseFollower> PhaseFollower::Create(const PhaseFollowerSpec& spec,
   if (!(spec.velocity_weight >= 0)) {
     return Error{what, std::string(source), "velocity_weight must be >= 0"};
   }
+  if (!(spec.lookalike_share >= 1)) {
+    return Error{what, std::string(source), "lookalike_share must be >= 1"};
+  }
   if (!spec.clock.Validate()) return Error{what, std::string(source), "clock options out of range"};
   if (!spec.model.features.Validate()) {
     return Error{what, std::string(source), "the model's feature options are out of range"};
@@ -139,16 +147,16 @@ Result<PhaseFollower> PhaseFollower::Create(const PhaseFollowerSpec& spec,
   if (!stream) return stream.error();
   ExampleClock clock(spec.model.actions[action], action, spec.clock, spec.clock_origin);
   return PhaseFollower(std::move(*stream), std::move(*recognizer), spec.model.actions[action],
-                       spec.velocity_weight, clock, spec.clock_origin);
+                       spec.velocity_weight, spec.lookalike_share, clock, spec.clock_origin);
 }
 
-int PhaseFollower::Match(const FeatureFrame& frame) const {
+int PhaseFollower::Match(const FeatureFrame& frame) {
   // the recognizer's comparison (positions and scaled velocities over the free effectors), the
   // velocities weighted more
   const EffectorMask free = (frame.free & kAllEffectors) ? frame.free : kAllEffectors;
   const double k2 = velocity_weight_ * velocity_weight_;
-  double best = std::numeric_limits<double>::infinity();
-  int best_frame = 0;
+  distances_.assign(static_cast<std::size_t>(action_.num_frames), 0.0);
+  int nearest = 0;
   for (int i = 0; i < action_.num_frames; ++i) {
     const double* x = action_.example.data() + static_cast<std::size_t>(i) * kFeatureSize;
     double d = 0;
@@ -160,12 +168,32 @@ int PhaseFollower::Match(const FeatureFrame& frame) const {
         d += (c < 3 ? 1.0 : k2) * diff * diff;
       }
     }
-    if (d < best) {
-      best = d;
-      best_frame = action_.frames[i];
+    distances_[i] = d;
+    if (d < distances_[nearest]) nearest = i;
+  }
+  const double lookalike = lookalike_share_ * distances_[nearest];
+  const auto time_of = [&](int i) { return action_.ExampleTime(action_.frames[i]); };
+  int chosen = nearest;
+  if (const std::optional<double> predicted = clock_.Predicted(frame.time)) {
+    // the same part of the example as the clock, unless it is much worse than elsewhere
+    int near = -1;
+    for (int i = 0; i < action_.num_frames; ++i) {
+      if (std::abs(time_of(i) - *predicted) > clock_.options().gate) continue;
+      if (near < 0 || distances_[i] < distances_[near]) near = i;
+    }
+    if (near >= 0 && distances_[near] <= lookalike) chosen = near;
+  } else {
+    // not locked on: the first cycle that looks alike (a local minimum along the example)
+    for (int i = 0; i < nearest; ++i) {
+      const bool minimum =
+          (i == 0 || distances_[i] <= distances_[i - 1]) && distances_[i] <= distances_[i + 1];
+      if (minimum && distances_[i] <= lookalike) {
+        chosen = i;
+        break;
+      }
     }
   }
-  return best_frame;
+  return action_.frames[chosen];
 }
 
 double PhaseFollower::Push(const anim::Pose& pose, double t) {

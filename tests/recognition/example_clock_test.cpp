@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string_view>
 
 #include "error_spread.h"
 #include "mocap_data.h"
@@ -168,13 +169,29 @@ class PhaseFollowerTest : public ::testing::Test {
   // lead + tempo s), streamed at the capture's rate.
   static Figures Track(double tempo) { return Track(*clip_, *model_, tempo); }
   static Figures Track(const anim::Motion& clip, const RecognizerModel& model, double tempo,
-                       double velocity_weight = PhaseFollowerSpec{}.velocity_weight) {
+                       double velocity_weight = PhaseFollowerSpec{}.velocity_weight,
+                       double lookalike_share = PhaseFollowerSpec{}.lookalike_share) {
+    const double lead_time = anim::LeadingPoseFrames(clip) / clip.frame_rate;
+    return Follow(
+        clip, model, velocity_weight,
+        [&](double t) {
+          const double truth = lead_time + tempo * t;
+          return truth > clip.duration() ? -1.0 : truth;
+        },
+        0, lookalike_share);
+  }
+  // The same for any performance: `performed(t)` is the clip time [s] performed at performance
+  // time t, negative past the performance's end. Errors are counted from `from` [s] on.
+  template <class Performed>
+  static Figures Follow(const anim::Motion& clip, const RecognizerModel& model,
+                        double velocity_weight, Performed performed, double from = 0,
+                        double lookalike_share = PhaseFollowerSpec{}.lookalike_share) {
     const int lead = anim::LeadingPoseFrames(clip);
-    const double lead_time = lead / clip.frame_rate;
     PhaseFollowerSpec spec{.model = model,
                            .action = model.actions[0].name,
                            .floor = std::nullopt,
-                           .velocity_weight = velocity_weight};
+                           .velocity_weight = velocity_weight,
+                           .lookalike_share = lookalike_share};
     auto follower = PhaseFollower::Create(spec, clip.skeleton, clip.frame(lead), "performance");
     EXPECT_TRUE(follower.ok()) << follower.error().message();
     const ActionModel& action = model.actions[0];
@@ -184,10 +201,10 @@ class PhaseFollowerTest : public ::testing::Test {
     int in_action = 0;
     for (int i = 0;; ++i) {
       const double t = i / clip.frame_rate;
-      const double truth = lead_time + tempo * t;
-      if (truth > clip.duration()) break;
+      const double truth = performed(t);
+      if (truth < 0) break;
       const double time = follower->Push(anim::SampleMotion(clip, truth), t);
-      if (truth < first || truth > last) continue;
+      if (truth < first || truth > last || t < from) continue;
       ++in_action;
       if (follower->clock().following()) errors.push_back(std::abs(time - truth));
     }
@@ -226,42 +243,90 @@ TEST_F(PhaseFollowerTest, TracksTheExampleTimeAtOtherTempos) {
 }
 
 // The same on other takes of the shared set, which did not choose the clock's constants (the
-// raise above did), and with the recognizer's own match (velocity_weight 0) for the record
-// (docs/recognition.md has the table). Asserted on the takes whose phase is unambiguous; the
-// wave repeats its swing, and another cycle of it matches as well as the true one.
-TEST_F(PhaseFollowerTest, OtherTakesAndTheRecognizersOwnMatch) {
+// raise above did), with the recognizer's own match (velocity_weight 0) and with the nearest
+// frame anywhere (lookalike_share 1) for the record (docs/recognition.md has the table). The
+// wave repeats its swing, and with the nearest frame anywhere another cycle matches as well as
+// the true one.
+TEST_F(PhaseFollowerTest, OtherTakesAndOtherMatches) {
+  const PhaseFollowerSpec defaults;
   const struct {
-    const char* name;
-    bool repeats;
-  } takes[] = {{"bandai2_raise-up-both-hands_normal_001.bvh", false},
-               {"bandai1_guide_normal_001.bvh", false},
-               {"bandai2_wave-right-hand_normal_001.bvh", true}};
-  for (const auto& take : takes) {
-    auto read = io::ReadBvh(testing::MocapDir() / take.name);
+    const char* label;
+    double velocity_weight, lookalike_share;
+  } matches[] = {{"default", defaults.velocity_weight, defaults.lookalike_share},
+                 {"weight 0", 0.0, defaults.lookalike_share},
+                 {"nearest anywhere", defaults.velocity_weight, 1.0}};
+  for (const char* name :
+       {"bandai2_raise-up-both-hands_normal_001.bvh", "bandai1_guide_normal_001.bvh",
+        "bandai2_wave-right-hand_normal_001.bvh"}) {
+    auto read = io::ReadBvh(testing::MocapDir() / name);
     ASSERT_TRUE(read.ok()) << read.error().message();
-    auto track = ComputeFeatures(read->motion, {}, take.name);
+    auto track = ComputeFeatures(read->motion, {}, name);
     ASSERT_TRUE(track.ok());
     const auto [first, last] = ActiveRange(*track);
     const std::vector<ActionExample> examples = {{"action", *track, first, last}};
     auto model = TrainRecognizer(examples, {}, {}, {});
     ASSERT_TRUE(model.ok()) << model.error().message();
-    for (double weight : {5.0, 0.0}) {
+    const bool wave = std::string_view(name).find("wave") != std::string_view::npos;
+    for (const auto& match : matches) {
       for (double tempo : {0.7, 1.4}) {
-        const Figures f = Track(read->motion, *model, tempo, weight);
+        const Figures f =
+            Track(read->motion, *model, tempo, match.velocity_weight, match.lookalike_share);
         char text[200];
         std::snprintf(text, sizeof text,
-                      "%s weight %.0f tempo %.1f: median %.3f s, p90 %.3f s, max %.3f s, "
-                      "followed %.0f %%",
-                      take.name, weight, tempo, f.median, f.p90, f.worst, 100 * f.followed);
-        RecordProperty(std::string(take.name) + "_w" + std::to_string(static_cast<int>(weight)) +
-                           "_t" + std::to_string(static_cast<int>(tempo * 10)),
-                       text);
+                      "%s %s tempo %.1f: median %.3f s, p90 %.3f s, max %.3f s, followed %.0f %%",
+                      name, match.label, tempo, f.median, f.p90, f.worst, 100 * f.followed);
+        RecordProperty(std::string(name) + " " + match.label + " " + std::to_string(tempo), text);
         std::printf("%s\n", text);
-        if (weight > 0 && !take.repeats) {
+        if (&match == &matches[0]) {
           EXPECT_LT(f.median, 0.1) << text;
           EXPECT_LT(f.p90, 0.15) << text;
         }
+        // measured: p90 2.42 s (0.7x) and 0.92 s (1.4x): the clock on another cycle
+        if (&match == &matches[2] && wave) {
+          EXPECT_GT(f.p90, 0.5) << text;
+        }
       }
+    }
+  }
+}
+
+// A performer who breaks off at 70 % of the action and starts over from 20 %: the clock is
+// there again within a second (6 far matches in a row relock it, and the window's median must
+// move), on a take whose phase is unambiguous and on the repeating wave.
+TEST_F(PhaseFollowerTest, APerformerWhoStartsOverIsFollowedAgain) {
+  for (const char* name :
+       {"bandai2_raise-up-right-hand_normal_001.bvh", "bandai2_wave-right-hand_normal_001.bvh"}) {
+    auto read = io::ReadBvh(testing::MocapDir() / name);
+    ASSERT_TRUE(read.ok()) << read.error().message();
+    const anim::Motion& clip = read->motion;
+    auto track = ComputeFeatures(clip, {}, name);
+    ASSERT_TRUE(track.ok());
+    const auto [first, last] = ActiveRange(*track);
+    const std::vector<ActionExample> examples = {{"action", *track, first, last}};
+    auto model = TrainRecognizer(examples, {}, {}, {});
+    ASSERT_TRUE(model.ok()) << model.error().message();
+    const double begin = track->start_time + first / track->frame_rate;
+    const double end = track->start_time + last / track->frame_rate;
+    const double lead = anim::LeadingPoseFrames(clip) / clip.frame_rate;
+    for (double tempo : {0.7, 1.4}) {
+      const double broken_off = (begin + 0.7 * (end - begin) - lead) / tempo;  // [s] performance
+      const double again = begin + 0.2 * (end - begin);                        // [s] clip
+      const Figures f = Follow(
+          clip, *model, PhaseFollowerSpec{}.velocity_weight,
+          [&](double t) {
+            const double truth =
+                t < broken_off ? lead + tempo * t : again + tempo * (t - broken_off);
+            return truth > clip.duration() ? -1.0 : truth;
+          },
+          broken_off + 1.0);
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "%s tempo %.1f, from 1 s after starting over: median %.3f s, p90 %.3f s, "
+                    "max %.3f s, followed %.0f %%",
+                    name, tempo, f.median, f.p90, f.worst, 100 * f.followed);
+      std::printf("%s\n", text);
+      // measured: p90 0.035 / 0.063 s (raise), 0.033 / 0.110 s (wave)
+      EXPECT_LT(f.p90, 0.15) << text;
     }
   }
 }

@@ -80,8 +80,14 @@ class ExampleClock {
   // [s] The example time at performance time t >= the last Update's, advanced at the current
   // tempo (for poses between feature frames).
   double TimeAt(double t) const;
+  // [s] Where the clock expects the example to be at performance time t >= the last Update's,
+  // while it is locked on (else unset): the time a match of the same part of the example is
+  // near (PhaseFollower prefers matches there over lookalikes elsewhere in the example).
+  std::optional<double> Predicted(double t) const;
   // Back to the start (a new performance).
   void Reset();
+
+  const ExampleClockOptions& options() const { return options_; }
 
   double time() const { return time_; }  // [s] after the last Update
   double rate() const { return rate_; }  // [-] the tempo estimate
@@ -130,6 +136,14 @@ struct PhaseFollowerSpec {
   // a hand and lowering it match the same frames; to tell the phase, the direction of motion
   // matters. 5: a velocity scale of 0.1 s.
   double velocity_weight = 5;
+  // >= 1: a repeating example (each swing of a wave) has a lookalike frame in every cycle, and
+  // the nearest frame jumps between them. So while the clock is locked on, the match is the
+  // nearest frame within the clock's gate of its prediction unless the nearest anywhere is more
+  // than this many times nearer (the performer is elsewhere: it then counts as a far estimate);
+  // before it locks on, the earliest local minimum along the example within this share of the
+  // nearest (a performance starts at the example's first cycle, not at a later one).
+  // 1: the nearest frame anywhere, always.
+  double lookalike_share = 3;
   // [s] the example (clip) time reported as 0: an LS example is the part of the clip that
   // starts there, on its own clock
   double clock_origin = 0;
@@ -154,23 +168,27 @@ class PhaseFollower {
 
  private:
   PhaseFollower(FeatureStream stream, Recognizer recognizer, ActionModel action,
-                double velocity_weight, ExampleClock clock, double origin)
+                double velocity_weight, double lookalike_share, ExampleClock clock, double origin)
       : stream_(std::move(stream)),
         recognizer_(std::move(recognizer)),
         action_(std::move(action)),
         velocity_weight_(velocity_weight),
+        lookalike_share_(lookalike_share),
         clock_(clock),
         origin_(origin) {}
 
-  int Match(const FeatureFrame& frame) const;
+  // the kept example frame matched to a performance frame (see lookalike_share)
+  int Match(const FeatureFrame& frame);
 
   FeatureStream stream_;
   Recognizer recognizer_;
   ActionModel action_;  // the followed action
   double velocity_weight_ = 5;
+  double lookalike_share_ = 1.5;
   ExampleClock clock_;
   double origin_ = 0;
   Recognition last_;
+  std::vector<double> distances_;  // scratch: (kept example frames) to the performance frame
 };
 
 }  // namespace tandem::recognition
