@@ -32,8 +32,6 @@ struct RecognizeArgs {
   std::string scores;          // run --scores: per-frame score ratios CSV to write
 };
 
-constexpr std::size_t kMaxModelBytes = std::size_t{256} << 20;
-
 // The features of a clip, errors prefixed with the TOML table that named it.
 Result<FeatureTrack> LoadTrack(const std::filesystem::path& clip,
                                const recognition::FeatureOptions& options,
@@ -65,7 +63,7 @@ std::pair<int, int> FramesOf(const FeatureTrack& track, const io::ClipSegmentSpe
 }
 
 Result<recognition::RecognizerModel> LoadModel(const std::string& file) {
-  auto text = io::ReadFile(file, kMaxModelBytes);
+  auto text = io::ReadFile(file, recognition::kMaxModelFileBytes);
   if (!text) return text.error();
   return recognition::ModelFromJson(*text, file);
 }

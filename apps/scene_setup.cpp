@@ -82,8 +82,6 @@ void MoveMotion(anim::Motion& motion, const Transform& move) {
   }
 }
 
-constexpr std::size_t kMaxModelBytes = std::size_t{256} << 20;
-
 // An LS policy's example as the scene chose it.
 struct BuiltLs {
   control::LsPolicySpec spec;
@@ -222,7 +220,7 @@ Result<recognition::PhaseFollowerSpec> LoadFollower(const io::SceneLs& ls, const
                                                     const std::string& path) {
   const std::string what = "cannot set up the LS policy";
   const std::string model_file = ls.recognizer->string();
-  auto text = io::ReadFile(*ls.recognizer, kMaxModelBytes);
+  auto text = io::ReadFile(*ls.recognizer, recognition::kMaxModelFileBytes);
   if (!text) {
     return Error{what, ls.recognizer_where,
                  fmt::format("{}.recognizer: cannot read the model {}: {}", path, model_file,
@@ -240,17 +238,10 @@ Result<recognition::PhaseFollowerSpec> LoadFollower(const io::SceneLs& ls, const
                  fmt::format("{}.recognizer: {} is not a usable recognizer model: {}: {}", path,
                              model_file, check.error().where, check.error().why)};
   }
-  const auto found =
-      std::find_if(model->actions.begin(), model->actions.end(),
-                   [&](const recognition::ActionModel& a) { return a.name == built.action; });
-  if (found == model->actions.end()) {
-    std::string names;
-    for (const recognition::ActionModel& a : model->actions) {
-      names += (names.empty() ? "" : ", ") + a.name;
-    }
+  if (recognition::FindAction(*model, built.action) < 0) {
     return Error{what, ls.action_where.empty() ? ls.recognizer_where : ls.action_where,
                  fmt::format("{}.action: no action '{}' in the model {} (it has: {})", path,
-                             built.action, model_file, names.empty() ? "none" : names)};
+                             built.action, model_file, recognition::ActionNames(*model))};
   }
   return recognition::PhaseFollowerSpec{.model = std::move(*model),
                                         .action = built.action,

@@ -117,16 +117,11 @@ Result<PhaseFollower> PhaseFollower::Create(const PhaseFollowerSpec& spec,
                                             const anim::Skeleton& skeleton,
                                             const anim::Pose& reference, std::string_view source) {
   const std::string what = "cannot follow the example with the recognizer";
-  int action = -1;
-  std::string names;
-  for (std::size_t k = 0; k < spec.model.actions.size(); ++k) {
-    if (spec.model.actions[k].name == spec.action) action = static_cast<int>(k);
-    names += (names.empty() ? "" : ", ") + spec.model.actions[k].name;
-  }
+  const int action = FindAction(spec.model, spec.action);
   if (action < 0) {
-    return Error{what, std::string(source),
-                 "no action '" + spec.action + "' in the model (it has: " +
-                     (names.empty() ? std::string("none") : names) + ")"};
+    return Error{
+        what, std::string(source),
+        "no action '" + spec.action + "' in the model (it has: " + ActionNames(spec.model) + ")"};
   }
   if (!(spec.velocity_weight >= 0)) {
     return Error{what, std::string(source), "velocity_weight must be >= 0"};

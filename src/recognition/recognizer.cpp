@@ -335,6 +335,19 @@ Recognizer::Recognizer(Recognizer&&) noexcept = default;
 Recognizer& Recognizer::operator=(Recognizer&&) noexcept = default;
 Recognizer::~Recognizer() = default;
 
+int FindAction(const RecognizerModel& model, std::string_view name) {
+  for (std::size_t k = 0; k < model.actions.size(); ++k) {
+    if (model.actions[k].name == name) return static_cast<int>(k);
+  }
+  return -1;
+}
+
+std::string ActionNames(const RecognizerModel& model) {
+  std::string names;
+  for (const ActionModel& a : model.actions) names += (names.empty() ? "" : ", ") + a.name;
+  return names.empty() ? "none" : names;
+}
+
 Result<Recognizer> Recognizer::Create(const RecognizerModel& model) {
   const std::string what = "cannot create recognizer";
   if (!model.options.Validate()) return Error{what, "options", "recognizer options out of range"};

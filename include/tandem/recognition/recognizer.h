@@ -31,6 +31,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tandem/core/error.h"
@@ -101,6 +102,12 @@ struct RecognizerModel {
   RecognizerOptions options;
   std::vector<ActionModel> actions;
 };
+
+// The index of the action called `name` in the model, or -1.
+int FindAction(const RecognizerModel& model, std::string_view name);
+// The model's action names, comma-separated ("none" if it has none), for errors that say what a
+// model offers.
+std::string ActionNames(const RecognizerModel& model);
 
 // Trains one model per example (names must be unique and non-empty, each track >= 3 frames;
 // otherwise an Error naming the action). `negatives` are tracks known to contain none of the
