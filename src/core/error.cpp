@@ -12,12 +12,16 @@ std::string Error::message() const {
   return out;
 }
 
-Error MakeFileError(std::string what, const std::string& file, int line, int column,
-                    std::string why) {
+std::string FilePlace(const std::string& file, int line, int column) {
   std::string where = file;
   if (line > 0) where += fmt::format(":{}", line);
   if (line > 0 && column > 0) where += fmt::format(":{}", column);
-  return Error{std::move(what), std::move(where), std::move(why), line, column};
+  return where;
+}
+
+Error MakeFileError(std::string what, const std::string& file, int line, int column,
+                    std::string why) {
+  return Error{std::move(what), FilePlace(file, line, column), std::move(why), line, column};
 }
 
 }  // namespace tandem

@@ -33,8 +33,8 @@ Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array, const
     const std::string path = fmt::format("{}[{}]", key, i);
     if (!table) return at(array.get(i)->source(), path + " must be a table");
     ClipSegmentSpec spec;
-    spec.where =
-        fmt::format("{}:{}:{}", name, table->source().begin.line, table->source().begin.column);
+    spec.where = FilePlace(name, static_cast<int>(table->source().begin.line),
+                           static_cast<int>(table->source().begin.column));
     if (label_key.empty()) spec.label = "none";
     const std::string_view constraint_hint = key == "action" ? ", constraint" : "";
     for (const auto& [k, v] : *table) {

@@ -43,7 +43,8 @@ Result<std::vector<ExampleConstraint>> ReadExampleConstraints(const toml::node& 
     const toml::table& table = *array->get(i)->as_table();
     const std::string p = fmt::format("{}[{}]", path, i);
     ExampleConstraint c;
-    c.where = fmt::format("{}:{}:{}", file, table.source().begin.line, table.source().begin.column);
+    c.where = FilePlace(file, static_cast<int>(table.source().begin.line),
+                        static_cast<int>(table.source().begin.column));
     for (const auto& [k, v] : table) {
       const std::string_view key = k.str();
       if (key != "effector" && key != "start" && key != "end" && key != "phase" &&

@@ -200,8 +200,8 @@ class TableReader {
   std::string WhereOf(std::string_view key) const {
     const toml::node* node = Find(key);
     if (!node) return {};
-    return fmt::format("{}:{}:{}", locator_.file(), node->source().begin.line,
-                       node->source().begin.column);
+    return FilePlace(locator_.file(), static_cast<int>(node->source().begin.line),
+                     static_cast<int>(node->source().begin.column));
   }
 
   // The first key (in file order) that is not one of `known`.

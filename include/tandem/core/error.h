@@ -23,6 +23,10 @@ struct Error {
   std::string message() const;
 };
 
+// "file:line:column" (":column" left out if 0, both if line is 0): the `where` of a place in a
+// file, as MakeFileError writes it.
+std::string FilePlace(const std::string& file, int line, int column);
+
 // Builds an error located at a line and column of a named file.
 Error MakeFileError(std::string what, const std::string& file, int line, int column,
                     std::string why);
