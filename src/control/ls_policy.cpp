@@ -50,7 +50,8 @@ Result<LsPolicy> LsPolicy::Create(LsPolicySpec spec) {
   if (spec.performer_constrained && spec.performer_constrained->size() != spec.effectors.size()) {
     return Error{std::string(kWhat), "performer_constrained", "one state per effector"};
   }
-  if (!spec.ik.Validate() || !spec.contacts.Validate() || !(spec.halflife >= 0)) {
+  if (!spec.ik.Validate() || !spec.contacts.Validate() || !(spec.halflife >= 0) ||
+      !(spec.jump_halflife >= 0)) {
     return Error{std::string(kWhat), "options", "invalid IK, contact or halflife settings"};
   }
   for (const LsConstraint& c : spec.constraints) {
@@ -120,6 +121,44 @@ void LsPolicy::Reset() {
   previous_w_.assign(ne, Vec3::Zero());
   x_.assign(spec_.skeleton.num_joints(), 0.0);
   last_ = LsFrame{};
+  blending_ = false;
+}
+
+anim::Pose LsPolicy::ExamplePose(double example_time, double previous_time, double dt, bool first) {
+  anim::Pose q_exp = anim::SampleMotion(spec_.example, example_time);
+  const int n = q_exp.num_joints();
+  // a jump: the time went back, or further forward than the fastest tempo the phase clock
+  // follows (3x) takes it, with a frame of slack
+  const double advance = example_time - previous_time;
+  const double slack = 1.0 / std::max(1.0, spec_.example.frame_rate);
+  const bool jump = !first && (advance < -slack || advance > 3 * dt + slack);
+  if (jump && spec_.jump_halflife > 0) {
+    jump_rotations_.resize(n);
+    jump_translations_.resize(n);
+    for (int j = 0; j < n; ++j) {
+      jump_rotations_[j] = (shown_exp_.rotations[j] * q_exp.rotations[j].conjugate()).normalized();
+      jump_translations_[j] = shown_exp_.translations[j] - q_exp.translations[j];
+    }
+    blending_ = true;
+  } else if (blending_) {
+    const double keep = std::exp2(-dt / spec_.jump_halflife);
+    double largest = 0;
+    for (int j = 0; j < n; ++j) {
+      jump_rotations_[j] = Quat::Identity().slerp(keep, jump_rotations_[j]);
+      jump_translations_[j] *= keep;
+      largest = std::max({largest, Quat::Identity().angularDistance(jump_rotations_[j]),
+                          jump_translations_[j].norm()});
+    }
+    blending_ = largest > 1e-4;  // [rad], [m]: nothing left to see
+  }
+  if (blending_) {
+    for (int j = 0; j < n; ++j) {
+      q_exp.rotations[j] = (jump_rotations_[j] * q_exp.rotations[j]).normalized();
+      q_exp.translations[j] += jump_translations_[j];
+    }
+  }
+  shown_exp_ = q_exp;
+  return q_exp;
 }
 
 std::size_t LsPolicy::EffectorIndex(anim::Segment effector) const {
@@ -149,6 +188,8 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
   TANDEM_ASSERT(q_rt.num_joints() == sk.num_joints(), "q_rt is a pose of the character");
   const std::size_t ne = spec_.effectors.size();
   LsFrame& f = last_;
+  const bool first = !started_;
+  const double previous_time = f.example_time;
   f.example_time = ExampleTime(example_time);
 
   // 1. the performer's constraint states: floor contact with hysteresis
@@ -186,7 +227,7 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
   f.x = x_;
 
   // 4. q^ = f(x)
-  const anim::Pose q_exp = anim::SampleMotion(spec_.example, f.example_time);
+  const anim::Pose q_exp = ExamplePose(f.example_time, previous_time, dt, first);
   anim::Pose q_hat = ComposeLsPose(q_rt, q_exp, x_);
   if (spec_.root_from_example) q_hat.translations[0] = q_exp.translations[0];
   // between the pelvis and a constrained effector, the joints merged into a body (a clavicle in

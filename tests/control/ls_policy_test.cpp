@@ -97,7 +97,9 @@ TEST_F(LsPolicyTest, RetargetedLimbsPointWhereTheSourceLimbsPoint) {
 }
 
 TEST_F(LsPolicyTest, LegsFollowTheExampleArmsThePerformerGripOnTheBar) {
-  auto policy = LsPolicy::Create(Spec());
+  LsPolicySpec spec = Spec();
+  spec.jump_halflife = 0;  // q_exp as sampled, also right after the example loops
+  auto policy = LsPolicy::Create(spec);
   ASSERT_TRUE(policy.ok()) << policy.error().message();
   std::vector<LsFrame> frames;
   const anim::Motion out = ApplyLsPolicy(*policy, *performer_, &frames);
@@ -148,8 +150,10 @@ TEST_F(LsPolicyTest, ResetForgetsThePreviousPerformer) {
 // Issue 5: the caller (a recognizer's phase tracker) gives the example time; without it the
 // example runs on its own clock as before.
 TEST_F(LsPolicyTest, TheCallerCanGiveTheExampleTime) {
-  auto own = LsPolicy::Create(Spec());
-  auto given = LsPolicy::Create(Spec());
+  LsPolicySpec spec = Spec();
+  spec.jump_halflife = 0;  // q_exp as sampled at the given time, also where that time jumps
+  auto own = LsPolicy::Create(spec);
+  auto given = LsPolicy::Create(spec);
   ASSERT_TRUE(own.ok() && given.ok());
   const int n = 40;
   anim::Motion performer = anim::ExtractRange(*performer_, 0, (n - 1) / performer_->frame_rate);
@@ -179,6 +183,50 @@ TEST_F(LsPolicyTest, TheCallerCanGiveTheExampleTime) {
   given->Reset();
   given->ApplyAtExampleTime(performer.frame(0), 0.55, 0.0);
   EXPECT_EQ(given->last().example_time, 0.55);
+}
+
+// When q_exp's time jumps (a recognizer's clock locking on, the example looping), q_exp goes
+// from where it was to the new pose with jump_halflife instead of in one frame, and is the
+// example's own pose again a few halflives later.
+TEST_F(LsPolicyTest, AJumpOfTheExampleTimeDoesNotPop) {
+  const int n = 40;
+  anim::Motion performer = anim::ExtractRange(*performer_, 0, (n - 1) / performer_->frame_rate);
+  const int knee = body_->body(Segment::kShankLeft).joint;  // x = 1: the example's
+  // the example held at 0.3 s, then from frame 10 on at its middle, as a clock locking on does
+  const double duration = Spec().example.duration();
+  const double middle = 0.5 * duration;
+  std::vector<double> times(n);  // (held at the end rather than looping: one jump only)
+  for (int f = 0; f < n; ++f) {
+    times[f] = f < 10 ? 0.3 : std::min(middle + (f - 10) / 30.0, duration - 0.1);
+  }
+  const anim::Pose before = anim::SampleMotion(Spec().example, 0.3);
+  const anim::Pose after = anim::SampleMotion(Spec().example, middle);
+  const double jump = QuatAngularDistance(before.rotations[knee], after.rotations[knee]);
+  ASSERT_GT(jump, 0.2) << "the test needs a visible jump of the knee";
+  for (double halflife : {0.0, 0.1}) {
+    LsPolicySpec spec = Spec();
+    spec.jump_halflife = halflife;
+    auto policy = LsPolicy::Create(spec);
+    ASSERT_TRUE(policy.ok());
+    const anim::Motion out = ApplyLsPolicy(*policy, performer, nullptr, times);
+    double largest_step = 0;
+    for (int f = 1; f < n; ++f) {
+      largest_step = std::max(largest_step, QuatAngularDistance(out.frame(f - 1).rotations[knee],
+                                                                out.frame(f).rotations[knee]));
+    }
+    const anim::Pose late = anim::SampleMotion(spec.example, policy->last().example_time);
+    const double left = QuatAngularDistance(out.frame(n - 1).rotations[knee], late.rotations[knee]);
+    RecordProperty("largest_knee_step_rad_h" + std::to_string(static_cast<int>(halflife * 100)),
+                   std::to_string(largest_step));
+    if (halflife == 0) {
+      EXPECT_NEAR(largest_step, jump, 0.05);  // the whole jump in one frame
+      EXPECT_LT(left, 1e-6);
+    } else {
+      // a 0.1 s halflife takes 1 - 2^(-1/3) = 21 % of the offset per 30 Hz frame
+      EXPECT_LT(largest_step, 0.4 * jump);
+      EXPECT_LT(left, 0.02 * jump);  // 1 s later: 2^-10 of it left, plus the IK's share
+    }
+  }
 }
 
 TEST_F(LsPolicyTest, BadSpecsAreRefusedWithTheReason) {

@@ -51,7 +51,11 @@ struct LsPolicySpec {
   // per effector, constrained for the performer; unset: detected from floor contact
   std::optional<std::vector<std::uint8_t>> performer_constrained;
   anim::ContactThresholds contacts;
-  double halflife = 0.15;         // [s] >= 0, of x's changes
+  double halflife = 0.15;  // [s] >= 0, of x's changes
+  // [s] >= 0: when q_exp's time jumps (the recognizer's clock locks on or relocks, a looped
+  // example starts over), q_exp goes from the pose it was at to the new one with this halflife
+  // instead of at once: the jump's offset decays while the new motion plays (0: at once)
+  double jump_halflife = 0.1;
   bool root_from_example = true;  // q^'s root translation: the example's (else q_rt's)
   anim::IkOptions ik{.max_iterations = 60, .tolerance = 1e-4, .pull = 0.0, .max_pull_step = 0.02};
   // repair keeps each joint within its body's range of the reference pose (anim::TraitsOf), or
@@ -100,6 +104,8 @@ class LsPolicy {
  private:
   explicit LsPolicy(LsPolicySpec spec) : spec_(std::move(spec)) {}
   double ExampleTime(double t) const;
+  // q_exp at the frame's example time, blended out of a jump of that time (jump_halflife)
+  anim::Pose ExamplePose(double example_time, double previous_time, double dt, bool first);
   std::size_t EffectorIndex(anim::Segment effector) const;  // in spec_.effectors
 
   LsPolicySpec spec_;
@@ -114,6 +120,12 @@ class LsPolicy {
   std::vector<Vec3> previous_w_;       // (neffectors) effector positions last frame
   std::vector<double> x_;              // (njoints)
   LsFrame last_;
+  // q_exp after a jump of its time: the pose shown last frame, and the decaying offsets from
+  // the example's pose to it (identity / zero when not blending)
+  anim::Pose shown_exp_;
+  std::vector<Quat> jump_rotations_;     // (njoints) shown = offset * example, local
+  std::vector<Vec3> jump_translations_;  // (njoints) [m] shown = example + offset
+  bool blending_ = false;
   // scratch
   std::vector<std::size_t> active_;  // indices of the constraints holding at this frame
   std::vector<Transform> world_;
