@@ -111,8 +111,11 @@ Result<BuiltLs> BuildLs(const io::SceneLs& ls, const control::CharacterSetup& se
       }
     }
     if (!action) {
-      return Error{what, path + ".action",
-                   fmt::format("no action '{}' in {}", ls.action, ls.actions->string())};
+      std::string names;
+      for (const io::ClipSegmentSpec& a : *set) names += (names.empty() ? "" : ", ") + a.label;
+      return Error{what, ls.action_where.empty() ? path + ".action" : ls.action_where,
+                   fmt::format("{}.action: no action '{}' in {} (it has: {})", path, ls.action,
+                               ls.actions->string(), names)};
     }
     clip = action->clip;
     action_name = action->label;

@@ -281,8 +281,10 @@ TEST_F(CliTest, HangScenarioErrorsNameTheTable) {
   }
   const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote((dir_ / "o").string()));
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("character[0].ls.action"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("no action 'no-such-action'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("hang.toml:8:12"), std::string::npos) << r.err;  // the action key
+  EXPECT_NE(r.err.find("character[0].ls.action: no action 'no-such-action'"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("(it has: hang-swing"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 
