@@ -125,14 +125,4 @@ void DtwRecognizer::Reset() {
   impl_->hold.Reset();
 }
 
-std::vector<Recognition> RecognizeTrack(DtwRecognizer& recognizer, const FeatureTrack& track) {
-  recognizer.Reset();
-  std::vector<Recognition> out;
-  out.reserve(track.num_frames);
-  for (int f = 0; f < track.num_frames; ++f) {
-    out.push_back(recognizer.Step(track.frame(f), track.free[f]));
-  }
-  return out;
-}
-
 }  // namespace tandem::recognition

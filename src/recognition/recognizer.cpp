@@ -438,14 +438,4 @@ int Recognizer::num_components(int action, EffectorMask free) const {
   return static_cast<int>(impl_->At(action, free).basis.cols());
 }
 
-std::vector<Recognition> RecognizeTrack(Recognizer& recognizer, const FeatureTrack& track) {
-  recognizer.Reset();
-  std::vector<Recognition> out;
-  out.reserve(track.num_frames);
-  for (int f = 0; f < track.num_frames; ++f) {
-    out.push_back(recognizer.Step(track.frame(f), track.free[f]));
-  }
-  return out;
-}
-
 }  // namespace tandem::recognition

@@ -38,6 +38,4 @@ class DtwRecognizer {
   std::unique_ptr<Impl> impl_;
 };
 
-std::vector<Recognition> RecognizeTrack(DtwRecognizer& recognizer, const FeatureTrack& track);
-
 }  // namespace tandem::recognition

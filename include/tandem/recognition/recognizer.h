@@ -159,7 +159,17 @@ class Recognizer {
   std::unique_ptr<Impl> impl_;
 };
 
-// Runs a recognizer over a whole track from a reset state: one Recognition per frame.
-std::vector<Recognition> RecognizeTrack(Recognizer& recognizer, const FeatureTrack& track);
+// Runs a recognizer (this one or the DTW baseline, dtw.h) over a whole track from a reset
+// state: one Recognition per frame.
+template <class AnyRecognizer>
+std::vector<Recognition> RecognizeTrack(AnyRecognizer& recognizer, const FeatureTrack& track) {
+  recognizer.Reset();
+  std::vector<Recognition> out;
+  out.reserve(static_cast<std::size_t>(track.num_frames));
+  for (int f = 0; f < track.num_frames; ++f) {
+    out.push_back(recognizer.Step(track.frame(f), track.free[f]));
+  }
+  return out;
+}
 
 }  // namespace tandem::recognition
