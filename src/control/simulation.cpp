@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "tandem/anim/kinematics.h"
 #include "tandem/anim/sampling.h"
@@ -13,6 +14,9 @@ namespace tandem::control {
 namespace {
 
 constexpr double kFallHeight = 0.5;  // [m] the pelvis below this has fallen (if the target's not)
+// [s] a body out of touch this long touches anew (contact_begin): the solver's contacts of a
+// resting foot come and go every few milliseconds, a lifted foot stays up for 0.3 s or more
+constexpr double kContactGap = 0.1;
 
 bool InvolvesCharacter(const physics::Contact& c, int character) {
   return (c.a.kind == physics::ContactSide::Kind::kCharacter && c.a.index == character) ||
@@ -119,7 +123,7 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
       kd.timestep = sim.spec_.timestep;
       sim.controllers_.back().emplace(setup.body, kd);
     }
-    sim.was_in_contact_.emplace_back(setup.body.num_bodies(), false);
+    sim.last_touch_.emplace_back(setup.body.num_bodies(), -std::numeric_limits<double>::infinity());
     // start on the motion, moving as it moves
     sim.targets_[c] = physics::SampleKinematicState(setup.body, setup.motion, sim.MotionTime(c, 0));
     sim.world_.SetKinematicTarget(c, sim.targets_[c]);
@@ -297,11 +301,12 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
     return "ground";
   };
   for (int b = 0; b < n; ++b) {
-    if (touching[b] && !was_in_contact_[c][b]) {
+    if (!touching[b]) continue;
+    if (world_.time() - last_touch_[c][b] > kContactGap) {
       events_.push_back({"contact_begin", world_.time(), setup.name,
                          fmt::format("{} touches {}", body.bodies[b].name, name(with[b]))});
     }
-    was_in_contact_[c][b] = touching[b];
+    last_touch_[c][b] = world_.time();
   }
   m.fallen = m.root_height < kFallHeight && m.target_root_height >= kFallHeight + 0.1;
   if (m.fallen && !fallen_[c]) {

@@ -266,6 +266,31 @@ TEST_F(CliTest, HangFollowScenarioTracksThePerformersWave) {
   EXPECT_LT(spread.max, 0.3);
 }
 
+// events.jsonl says when a body touches something: once per footfall, although the solver's
+// contacts of a planted foot come and go every few milliseconds (before the 0.1 s gap this
+// scene logged 119 contact_begin events, 117 of them the right foot).
+TEST_F(CliTest, ContactEventsAreOnePerTouch) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "ball_hit.toml";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream events(dir_ / "events.jsonl");
+  ASSERT_TRUE(events) << "no events.jsonl";
+  int foot = 0, ball = 0;
+  for (std::string line; std::getline(events, line);) {
+    const auto e = nlohmann::json::parse(line);
+    if (e["kind"] != "contact_begin") continue;
+    const std::string detail = e["detail"];
+    foot += detail.starts_with("foot_") && detail.ends_with("touches ground");
+    ball += detail.ends_with("touches ball");
+  }
+  RecordProperty("foot_contact_begins", std::to_string(foot));
+  // 4 s of walk_wave.bvh: measured 7 footfalls of the right foot (the left stays planted)
+  EXPECT_GE(foot, 4);
+  EXPECT_LE(foot, 10);
+  EXPECT_GE(ball, 1);  // the ball hits the chest at 1.5 s
+  EXPECT_LE(ball, 3);  // thorax, abdomen: each body once
+}
+
 TEST_F(CliTest, HangScenarioErrorsNameTheTable) {
   const fs::path examples = tandem::testing::SourceDir() / "examples";
   const fs::path scene = dir_ / "hang.toml";

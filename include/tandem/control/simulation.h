@@ -149,7 +149,10 @@ class Simulation {
   std::vector<std::vector<bool>> touching_;                       // per-step buffers of Measure
   std::vector<std::vector<physics::ContactSide>> touched_;
   std::vector<CharacterMetrics> metrics_;
-  std::vector<std::vector<bool>> was_in_contact_;
+  // [s] per character and body, the last time it touched anything (-inf: never): a contact
+  // begins when a body touches after 0.1 s without touching, so the solver's on-off
+  // flicker of a resting contact is one event
+  std::vector<std::vector<double>> last_touch_;
   std::vector<bool> fallen_;
   std::vector<bool> aimed_done_;
   std::vector<int> first_grip_;  // (ncharacters) the world's index of each character's first grip
