@@ -153,6 +153,7 @@ Result<BuiltLs> BuildLs(const io::SceneLs& ls, const control::CharacterSetup& se
   spec.loop = ls.loop;
   spec.effectors = ls.effectors;
   spec.halflife = ls.halflife;
+  spec.jump_halflife = ls.jump_halflife;
   spec.root_from_example = ls.root == "example";
   spec.ik.max_iterations = ls.repair_iterations;
   if (ls.performer_constrained) {
@@ -246,10 +247,12 @@ Result<recognition::PhaseFollowerSpec> LoadFollower(const io::SceneLs& ls, const
                  fmt::format("{}.action: no action '{}' in the model {} (it has: {})", path,
                              built.action, model_file, recognition::ActionNames(*model))};
   }
-  return recognition::PhaseFollowerSpec{.model = std::move(*model),
+  recognition::PhaseFollowerSpec follow{.model = std::move(*model),
                                         .action = built.action,
                                         .floor = 0.0,  // the performer is placed on z = 0
                                         .clock_origin = built.part_start};
+  follow.clock.fallback_rate = ls.unrecognized == "hold" ? 0.0 : 1.0;
+  return follow;
 }
 
 }  // namespace

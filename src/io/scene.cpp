@@ -43,8 +43,11 @@ constexpr std::string_view kLsKeys[] = {"actions",
                                         "root",
                                         "repair_iterations",
                                         "recognizer",
+                                        "unrecognized",
+                                        "jump_halflife",
                                         "constraint"};
 constexpr std::string_view kLsRoots[] = {"example", "performer"};
+constexpr std::string_view kLsUnrecognized[] = {"play", "hold"};
 // clang-format off
 constexpr std::string_view kKdKeys[] = {
     "y", "alpha", "y_overrides", "airborne", "kp", "dp", "max_force", "saturation_s",
@@ -530,7 +533,14 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
     if (Status s = t.Text("recognizer", &text); !s) return s;
     ls->recognizer = Resolve(scene_file, text);
     ls->recognizer_where = t.WhereOf("recognizer");
+  } else if (t.Has("unrecognized")) {
+    return t.At(*t.Find("unrecognized"),
+                fmt::format("{} needs {}: it says what q_exp does while the recognizer does not "
+                            "follow the performer",
+                            t.PathOf("unrecognized"), t.PathOf("recognizer")));
   }
+  if (Status s = t.Choice("unrecognized", kLsUnrecognized, &ls->unrecognized); !s) return s;
+  if (Status s = t.Number("jump_halflife", kNonNegative, &ls->jump_halflife); !s) return s;
   ls->action_where = t.WhereOf("action");
   if (const toml::node* node = t.Find("constraint")) {
     auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"),

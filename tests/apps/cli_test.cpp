@@ -388,6 +388,26 @@ TEST_F(LsRecognizerCliTest, TheRecognizedPhaseDrivesTheExample) {
   EXPECT_NEAR(times[3], 3 / frame_rate_, 1e-3);
 }
 
+// unrecognized = "hold": until the recognizer follows, q_exp stays at the example part's start
+// instead of playing it on its own clock.
+TEST_F(LsRecognizerCliTest, UnrecognizedHoldKeepsTheExampleWhereItIs) {
+  WriteText(dir_ / "scene.toml", Scene("  actions = \"actions.toml\"\n  action = \"raise\"\n"
+                                       "  recognizer = \"model.json\"\n"
+                                       "  unrecognized = \"hold\"\n"));
+  const CliRun r = Tandem("run " + Quote((dir_ / "scene.toml").string()) + " -o " +
+                          Quote((dir_ / "out").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ls = nlohmann::json::parse(r.out)["characters"][0]["ls"];
+  const auto times = ls["example_times"].get<std::vector<double>>();
+  const auto followed = ls["followed"].get<std::vector<int>>();
+  const auto first = std::find(followed.begin(), followed.end(), 1);
+  ASSERT_NE(first, followed.end()) << "the raise is never followed";
+  const std::size_t onset = static_cast<std::size_t>(first - followed.begin());
+  ASSERT_GT(onset, 3u);
+  for (std::size_t i = 0; i < onset; ++i) EXPECT_EQ(times[i], 0.0) << i;
+  EXPECT_GT(times[onset], 0.1);  // then where the performer is
+}
+
 TEST_F(LsRecognizerCliTest, ModelErrorsNameTheKeyAndWhy) {
   WriteText(dir_ / "bad.json", "{\"format\": \"tandem-recognizer\", \"version\": 2}");
   const struct {

@@ -436,6 +436,12 @@ TEST(SceneTest, LsRecognizerKeysResolveAndKeepTheirPlaces) {
   EXPECT_EQ(ls.action, "raise");
   EXPECT_EQ(ls.recognizer_where, "/scenes/demo/scene.toml:8:16");
   EXPECT_EQ(ls.action_where, "/scenes/demo/scene.toml:7:12");
+  EXPECT_EQ(ls.unrecognized, "play");  // defaults
+  EXPECT_EQ(ls.jump_halflife, 0.1);
+  auto hold = ParseScene(kLs + "  unrecognized = \"hold\"\n  jump_halflife = 0\n", kSceneFile);
+  ASSERT_TRUE(hold.ok()) << hold.error().message();
+  EXPECT_EQ(hold->characters[0].ls->unrecognized, "hold");
+  EXPECT_EQ(hold->characters[0].ls->jump_halflife, 0.0);
   // with a clip instead of an ACTIONS.toml, action names the model's action
   auto clip =
       ParseScene(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""), kSceneFile);
@@ -592,6 +598,13 @@ std::vector<Case> Cases() {
        Replace(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""),
                "  action = \"raise\"\n", ""),
        7, 16, "character[0].ls.recognizer with example needs character[0].ls.action"},
+      {"LsUnrecognizedNeedsARecognizer",
+       Replace(kLs, "  recognizer = \"models/raise.json\"\n", "  unrecognized = \"hold\"\n"), 8, 18,
+       "character[0].ls.unrecognized needs character[0].ls.recognizer"},
+      {"LsUnrecognizedChoice", kLs + "  unrecognized = \"stop\"\n", 9, 18,
+       "character[0].ls.unrecognized must be one of play, hold, got 'stop'"},
+      {"LsJumpHalflifeNegative", kLs + "  jump_halflife = -1\n", 9, 19,
+       "character[0].ls.jump_halflife must be >= 0"},
       {"LsActionWithExampleNeedsActionsOrRecognizer",
        Replace(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""),
                "  recognizer = \"models/raise.json\"\n", ""),

@@ -78,6 +78,10 @@ struct SceneLs {
   // have; with `example`: required, a name in the model). The file is read by apps, so the
   // places of the keys are kept for their errors.
   std::optional<std::filesystem::path> recognizer;
+  // with a recognizer: while it does not follow the performer (before the action, after it),
+  // q_exp's clock "play"s the example on its own clock, or "hold"s where it is
+  std::string unrecognized = "play";
+  double jump_halflife = 0.1;    // [s] >= 0, LsPolicySpec::jump_halflife
   std::string recognizer_where;  // "file:line:column" of the recognizer key
   std::string action_where;      // "file:line:column" of the action key; empty if absent
 };
