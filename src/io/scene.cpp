@@ -13,16 +13,27 @@
 #include <utility>
 
 #include "internal/example_constraints_toml.h"
+#include "internal/toml_reader.h"
 #include "tandem/anim/body_model.h"
 #include "tandem/io/file.h"
 
 namespace tandem::io {
 namespace {
 
+using internal::Contains;
+using internal::kAnyNumber;
+using internal::Keys;
+using internal::kInf;
+using internal::kNonNegative;
+using internal::kPositive;
+using internal::kUnit;
+using internal::Locator;
+using internal::Range;
+using internal::TableReader;
+using internal::TypeName;
+
 constexpr std::string_view kWhat = "cannot read scene";
 constexpr std::size_t kMaxSceneBytes = std::size_t{16} << 20;
-
-using Keys = std::span<const std::string_view>;
 
 // The keys of each table, in the order docs/scene-format.md lists them.
 constexpr std::string_view kSceneKeys[] = {"duration",    "timestep",  "gravity", "ground_friction",
@@ -67,84 +78,6 @@ constexpr std::string_view kDampings[] = {"velocity_error", "absolute"};
 constexpr std::string_view kTrackers[] = {"pd", "stable_pd"};
 constexpr std::string_view kShapes[] = {"sphere", "box", "capsule"};
 
-std::string Join(Keys keys) {
-  std::string out;
-  for (std::string_view key : keys) {
-    if (!out.empty()) out += ", ";
-    out += key;
-  }
-  return out;
-}
-
-bool Contains(Keys keys, std::string_view key) {
-  return std::find(keys.begin(), keys.end(), key) != keys.end();
-}
-
-// Levenshtein distance, for "did you mean" hints on misspelt keys.
-std::size_t EditDistance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
-// "a string", "an integer", ... for "must be a number, got a string".
-std::string_view TypeName(const toml::node& node) {
-  switch (node.type()) {
-    case toml::node_type::string:
-      return "a string";
-    case toml::node_type::integer:
-      return "an integer";
-    case toml::node_type::floating_point:
-      return "a float";
-    case toml::node_type::boolean:
-      return "a boolean";
-    case toml::node_type::table:
-      return "a table";
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::date:
-      return "a date";
-    case toml::node_type::time:
-      return "a time";
-    case toml::node_type::date_time:
-      return "a date-time";
-    case toml::node_type::none:
-      break;
-  }
-  return "nothing";
-}
-
-// An interval of allowed values, e.g. (0, 0.05].
-struct Range {
-  double lo = -std::numeric_limits<double>::infinity();
-  double hi = std::numeric_limits<double>::infinity();
-  bool lo_open = false;
-  bool hi_open = false;
-
-  bool Holds(double v) const {
-    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
-  // The rule as the error states it: "> 0", ">= 0", "in [0, 1]", "in (0, 0.05]".
-  std::string Describe() const {
-    if (std::isinf(hi)) return fmt::format("{} {}", lo_open ? ">" : ">=", lo);
-    return fmt::format("in {}{}, {}{}", lo_open ? '(' : '[', lo, hi, hi_open ? ')' : ']');
-  }
-};
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr Range kAnyNumber{};
-constexpr Range kPositive{0, kInf, true, false};
-constexpr Range kNonNegative{0, kInf, false, false};
-constexpr Range kUnit{0, 1, false, false};
 constexpr Range kTimestep{0, 0.05, true, false};
 
 bool IsName(std::string_view name) {
@@ -161,219 +94,6 @@ std::string SegmentNames() {
   }
   return out;
 }
-
-// Where errors point: the scene file's name as the caller gave it.
-class Locator {
- public:
-  explicit Locator(std::string file) : file_(std::move(file)) {}
-
-  const std::string& file() const { return file_; }
-
-  Error At(const toml::source_region& where, std::string why) const {
-    return MakeFileError(std::string(kWhat), file_, static_cast<int>(where.begin.line),
-                         static_cast<int>(where.begin.column), std::move(why));
-  }
-
- private:
-  std::string file_;
-};
-
-// One TOML table being read, with its path as the user writes it ("character[0].kd"; empty for
-// the top level). Each getter leaves `out` untouched when the key is absent.
-class TableReader {
- public:
-  TableReader(const Locator& locator, const toml::table& table, std::string path)
-      : locator_(locator), table_(table), path_(std::move(path)) {}
-
-  const toml::table& table() const { return table_; }
-  const std::string& path() const { return path_; }
-
-  // "character[0].kd.alpha", or "duration" at the top level.
-  std::string PathOf(std::string_view key) const {
-    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
-  }
-  const toml::node* Find(std::string_view key) const { return table_.get(key); }
-  bool Has(std::string_view key) const { return table_.contains(key); }
-
-  Error At(const toml::node& node, std::string why) const {
-    return locator_.At(node.source(), std::move(why));
-  }
-  Error AtTable(std::string why) const { return locator_.At(table_.source(), std::move(why)); }
-  // "file:line:column" of a key's value, for errors found after parsing; empty if absent.
-  std::string WhereOf(std::string_view key) const {
-    const toml::node* node = Find(key);
-    if (!node) return {};
-    return FilePlace(locator_.file(), static_cast<int>(node->source().begin.line),
-                     static_cast<int>(node->source().begin.column));
-  }
-
-  // The first key (in file order) that is not one of `known`.
-  Status CheckKeys(Keys known) const {
-    const toml::key* first = nullptr;
-    for (const auto& [key, value] : table_) {
-      if (Contains(known, key.str())) continue;
-      const auto& at = key.source().begin;
-      if (!first || std::pair(at.line, at.column) <
-                        std::pair(first->source().begin.line, first->source().begin.column)) {
-        first = &key;
-      }
-    }
-    if (!first) return {};
-    std::string why = fmt::format("unknown key '{}'", first->str());
-    if (!path_.empty()) why += fmt::format(" in {}", path_);
-    std::string_view best;
-    std::size_t best_distance = 3;  // suggest only close spellings
-    for (std::string_view candidate : known) {
-      const std::size_t d = EditDistance(first->str(), candidate);
-      if (d < best_distance) {
-        best_distance = d;
-        best = candidate;
-      }
-    }
-    if (!best.empty()) why += fmt::format(", did you mean '{}'?", best);
-    why += fmt::format(" (known: {})", Join(known));
-    return locator_.At(first->source(), std::move(why));
-  }
-
-  Status Number(std::string_view key, const Range& range, double* out) const {
-    const toml::node* node = Find(key);
-    if (!node) return {};
-    auto value = NumberOf(*node, PathOf(key), range);
-    if (!value) return value.error();
-    *out = *value;
-    return {};
-  }
-  Status Number(std::string_view key, const Range& range, std::optional<double>* out) const {
-    if (!Has(key)) return {};
-    double value = 0;
-    if (Status s = Number(key, range, &value); !s) return s;
-    *out = value;
-    return {};
-  }
-
-  Status Boolean(std::string_view key, bool* out) const {
-    const toml::node* node = Find(key);
-    if (!node) return {};
-    if (!node->is_boolean()) {
-      return At(*node,
-                fmt::format("{} must be true or false, got {}", PathOf(key), TypeName(*node)));
-    }
-    *out = **node->as_boolean();
-    return {};
-  }
-
-  // A non-empty string.
-  Status Text(std::string_view key, std::string* out) const {
-    const toml::node* node = Find(key);
-    if (!node) return {};
-    if (!node->is_string()) {
-      return At(*node, fmt::format("{} must be a string, got {}", PathOf(key), TypeName(*node)));
-    }
-    const std::string& text = **node->as_string();
-    if (text.empty()) return At(*node, fmt::format("{} must not be empty", PathOf(key)));
-    *out = text;
-    return {};
-  }
-
-  // One of `allowed`.
-  Status Choice(std::string_view key, Keys allowed, std::string* out) const {
-    const toml::node* node = Find(key);
-    if (!node) return {};
-    if (!node->is_string() || !Contains(allowed, **node->as_string())) {
-      const std::string got = node->is_string() ? fmt::format("'{}'", **node->as_string())
-                                                : std::string(TypeName(*node));
-      return At(*node,
-                fmt::format("{} must be one of {}, got {}", PathOf(key), Join(allowed), got));
-    }
-    *out = **node->as_string();
-    return {};
-  }
-
-  // Exactly 3 numbers, each in `range`.
-  Status Vector(std::string_view key, const Range& range, Vec3* out) const {
-    const toml::node* node = Find(key);
-    if (!node) return {};
-    const toml::array* array = node->as_array();
-    if (!array || array->size() != 3) {
-      const std::string got =
-          array ? fmt::format("{} values", array->size()) : std::string(TypeName(*node));
-      return At(*node, fmt::format("{} must be an array of 3 numbers [x, y, z], got {}",
-                                   PathOf(key), got));
-    }
-    Vec3 v;
-    for (int i = 0; i < 3; ++i) {
-      auto value = NumberOf(*array->get(i), fmt::format("{}[{}]", PathOf(key), i), range);
-      if (!value) return value.error();
-      v[i] = *value;
-    }
-    *out = v;
-    return {};
-  }
-  Status Vector(std::string_view key, const Range& range, std::optional<Vec3>* out) const {
-    if (!Has(key)) return {};
-    Vec3 v = Vec3::Zero();
-    if (Status s = Vector(key, range, &v); !s) return s;
-    *out = v;
-    return {};
-  }
-
-  // A nested table, or nullptr when absent.
-  Result<const toml::table*> Table(std::string_view key) const {
-    const toml::node* node = Find(key);
-    if (!node) return static_cast<const toml::table*>(nullptr);
-    if (!node->is_table()) {
-      return At(*node, fmt::format("{} must be a table, got {}", PathOf(key), TypeName(*node)));
-    }
-    return node->as_table();
-  }
-
-  // An array of tables ([[key]] sections), empty when absent.
-  Result<std::vector<const toml::table*>> Tables(std::string_view key) const {
-    std::vector<const toml::table*> out;
-    const toml::node* node = Find(key);
-    if (!node) return out;
-    const toml::array* array = node->as_array();
-    if (!array) {
-      return At(*node,
-                fmt::format("{0} must be an array of tables (write [[{0}]] sections), got {1}",
-                            PathOf(key), TypeName(*node)));
-    }
-    for (std::size_t i = 0; i < array->size(); ++i) {
-      const toml::node& element = *array->get(i);
-      if (!element.is_table()) {
-        return At(element,
-                  fmt::format("{}[{}] must be a table, got {}", PathOf(key), i, TypeName(element)));
-      }
-      out.push_back(element.as_table());
-    }
-    return out;
-  }
-
-  // A finite number (integers are accepted) in `range`.
-  Result<double> NumberOf(const toml::node& node, const std::string& path,
-                          const Range& range) const {
-    double value = 0;
-    if (const auto* integer = node.as_integer()) {
-      value = static_cast<double>(**integer);
-    } else if (const auto* floating = node.as_floating_point()) {
-      value = **floating;
-    } else {
-      return At(node, fmt::format("{} must be a number, got {}", path, TypeName(node)));
-    }
-    if (!std::isfinite(value)) {
-      return At(node, fmt::format("{} must be a finite number, got {}", path, value));
-    }
-    if (!range.Holds(value)) {
-      return At(node, fmt::format("{} must be {}, got {}", path, range.Describe(), value));
-    }
-    return value;
-  }
-
- private:
-  const Locator& locator_;
-  const toml::table& table_;
-  std::string path_;
-};
 
 // Resolves a path written in the scene against the scene file's folder, made absolute.
 std::filesystem::path Resolve(const std::filesystem::path& scene_file, const std::string& path) {
@@ -744,7 +464,7 @@ Status ReadObject(const Locator& locator, const toml::table& table, std::string 
 
 Result<Scene> ParseScene(std::string_view text, const std::filesystem::path& file) {
   const std::string file_name = file.string();
-  const Locator locator(file_name);
+  const Locator locator(std::string(kWhat), file_name);
   toml::table table;
   try {
     table = toml::parse(text, std::string_view(file_name));
