@@ -13,7 +13,7 @@ tandem_add_test(anim_test
   LIBS tandem::anim tandem::io)
 tandem_add_test(io_test
   SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp
-          io/mocap_files_test.cpp io/gltf_export_test.cpp io/scene_test.cpp
+          io/mocap_files_test.cpp io/gltf_export_test.cpp io/scene_test.cpp io/clip_sets_test.cpp
   LIBS tandem::io fmt::fmt TinyGLTF::TinyGLTF)
 
 tandem_add_test(apps_test SOURCES apps/cli_test.cpp

@@ -3,10 +3,10 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
-#include <cmath>
 #include <set>
 
 #include "internal/example_constraints_toml.h"
+#include "internal/toml_reader.h"
 #include "tandem/io/file.h"
 
 namespace tandem::io {
@@ -17,46 +17,33 @@ constexpr std::size_t kMaxBytes = std::size_t{4} << 20;
 // The tables of one key ("action", "segment" or "negative") of a parsed file. `label_key` is the
 // table's required name field ("name", "action"), or empty for tables without one (negatives,
 // labelled "none").
-Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array, const std::string& name,
+Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array,
+                                                 const internal::Locator& locator,
                                                  const std::filesystem::path& file,
-                                                 std::string_view key, std::string_view label_key,
-                                                 const std::string& what) {
-  const auto at = [&](const toml::source_region& where, std::string why) {
-    return MakeFileError(what, name, static_cast<int>(where.begin.line),
-                         static_cast<int>(where.begin.column), std::move(why));
-  };
+                                                 std::string_view key, std::string_view label_key) {
+  const bool actions = key == "action";
+  std::vector<std::string_view> known;
+  if (!label_key.empty()) known.push_back(label_key);
+  known.insert(known.end(), {"clip", "start", "end"});
+  if (actions) known.push_back("constraint");
   std::vector<ClipSegmentSpec> out;
   std::set<std::string> labels;
   const std::filesystem::path folder = file.parent_path();
   for (std::size_t i = 0; i < array.size(); ++i) {
-    const toml::table* table = array.get(i)->as_table();
     const std::string path = fmt::format("{}[{}]", key, i);
-    if (!table) return at(array.get(i)->source(), path + " must be a table");
+    const toml::table* table = array.get(i)->as_table();
+    if (!table) return locator.At(array.get(i)->source(), path + " must be a table");
+    const internal::TableReader t(locator, *table, path);
+    if (Status s = t.CheckKeys(known); !s) return s.error();
     ClipSegmentSpec spec;
-    spec.where = FilePlace(name, static_cast<int>(table->source().begin.line),
+    spec.where = FilePlace(locator.file(), static_cast<int>(table->source().begin.line),
                            static_cast<int>(table->source().begin.column));
-    if (label_key.empty()) spec.label = "none";
-    const std::string_view constraint_hint = key == "action" ? ", constraint" : "";
-    for (const auto& [k, v] : *table) {
-      const std::string_view ks = k.str();
-      const bool constraint = key == "action" && ks == "constraint";
-      if ((label_key.empty() || ks != label_key) && ks != "clip" && ks != "start" && ks != "end" &&
-          !constraint) {
-        const std::string known =
-            label_key.empty() ? std::string("clip, start, end")
-                              : fmt::format("{}, clip, start, end{}", label_key, constraint_hint);
-        return at(k.source(), fmt::format("unknown key '{}' in {} (known: {})", ks, path, known));
-      }
-    }
-    std::vector<std::string_view> text_keys = {"clip"};
-    if (!label_key.empty()) text_keys.insert(text_keys.begin(), label_key);
-    for (std::string_view text_key : text_keys) {
-      const toml::node* node = table->get(text_key);
-      if (!node) return at(table->source(), fmt::format("{}.{} is missing", path, text_key));
-      if (!node->is_string() || node->as_string()->get().empty()) {
-        return at(node->source(), fmt::format("{}.{} must be a non-empty string", path, text_key));
-      }
-      const std::string& value = node->as_string()->get();
+    spec.label = "none";
+    for (std::string_view text_key : {label_key, std::string_view("clip")}) {
+      if (text_key.empty()) continue;
+      if (!t.Has(text_key)) return t.AtTable(fmt::format("{} is missing", t.PathOf(text_key)));
+      std::string value;
+      if (Status s = t.Text(text_key, &value); !s) return s.error();
       if (text_key == "clip") {
         spec.clip = std::filesystem::path(value).is_absolute() ? std::filesystem::path(value)
                                                                : folder / value;
@@ -64,39 +51,27 @@ Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array, const
         spec.label = value;
       }
     }
-    if (key == "action") {
+    if (actions) {
       if (spec.label == "none") {
-        return at(table->get(label_key)->source(),
-                  fmt::format("{}.name 'none' is reserved for segments without an action", path));
+        return t.At(*t.Find(label_key),
+                    fmt::format("{} 'none' is reserved for segments without an action",
+                                t.PathOf(label_key)));
       }
       if (!labels.insert(spec.label).second) {
-        return at(table->get(label_key)->source(),
-                  fmt::format("{}.name '{}' is used twice", path, spec.label));
+        return t.At(*t.Find(label_key),
+                    fmt::format("{} '{}' is used twice", t.PathOf(label_key), spec.label));
       }
     }
-    for (std::string_view time_key : {"start", "end"}) {
-      const toml::node* node = table->get(time_key);
-      if (!node) continue;
-      double value = 0;
-      if (const auto* integer = node->as_integer()) {
-        value = static_cast<double>(integer->get());
-      } else if (const auto* floating = node->as_floating_point()) {
-        value = floating->get();
-      } else {
-        return at(node->source(), fmt::format("{}.{} must be a number of seconds", path, time_key));
-      }
-      if (!(value >= 0) || !std::isfinite(value)) {
-        return at(node->source(),
-                  fmt::format("{}.{} must be >= 0 s, got {}", path, time_key, value));
-      }
-      (time_key == "start" ? spec.start : spec.end) = value;
-    }
+    // [s] clip times
+    if (Status s = t.Number("start", internal::kNonNegative, &spec.start); !s) return s.error();
+    if (Status s = t.Number("end", internal::kNonNegative, &spec.end); !s) return s.error();
     if (spec.start && spec.end && !(*spec.end > *spec.start)) {
-      return at(table->get("end")->source(), fmt::format("{}.end ({} s) must be after start ({} s)",
-                                                         path, *spec.end, *spec.start));
+      return t.At(*t.Find("end"), fmt::format("{} ({} s) must be after start ({} s)",
+                                              t.PathOf("end"), *spec.end, *spec.start));
     }
-    if (const toml::node* node = table->get("constraint")) {
-      auto constraints = internal::ReadExampleConstraints(*node, path + ".constraint", what, name);
+    if (const toml::node* node = t.Find("constraint")) {
+      auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"),
+                                                          locator.what(), locator.file());
       if (!constraints) return constraints.error();
       spec.constraints = std::move(*constraints);
     }
@@ -112,9 +87,9 @@ Result<std::vector<ClipSegmentSpec>> Parse(std::string_view text, const std::fil
                                            std::vector<ClipSegmentSpec>* negatives = nullptr) {
   const std::string what = fmt::format("cannot read {} list", key);
   const std::string name = file.string();
+  const internal::Locator locator(what, name);
   const auto at = [&](const toml::source_region& where, std::string why) {
-    return MakeFileError(what, name, static_cast<int>(where.begin.line),
-                         static_cast<int>(where.begin.column), std::move(why));
+    return locator.At(where, std::move(why));
   };
   toml::table root;
   try {
@@ -139,12 +114,12 @@ Result<std::vector<ClipSegmentSpec>> Parse(std::string_view text, const std::fil
   if (!array || array->empty()) {
     return MakeFileError(what, name, 0, 0, fmt::format("no [[{}]] tables", key));
   }
-  auto out = ParseTables(*array, name, file, key, label_key, what);
+  auto out = ParseTables(*array, locator, file, key, label_key);
   if (!out) return out.error();
   if (negatives) {
     negatives->clear();
     if (const toml::array* negative = root["negative"].as_array()) {
-      auto parsed = ParseTables(*negative, name, file, "negative", "", what);
+      auto parsed = ParseTables(*negative, locator, file, "negative", "");
       if (!parsed) return parsed.error();
       *negatives = std::move(*parsed);
     }
