@@ -70,8 +70,7 @@ Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array,
                                               t.PathOf("end"), *spec.end, *spec.start));
     }
     if (const toml::node* node = t.Find("constraint")) {
-      auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"),
-                                                          locator.what(), locator.file());
+      auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"), locator);
       if (!constraints) return constraints.error();
       spec.constraints = std::move(*constraints);
     }

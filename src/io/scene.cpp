@@ -263,8 +263,7 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
   if (Status s = t.Number("jump_halflife", kNonNegative, &ls->jump_halflife); !s) return s;
   ls->action_where = t.WhereOf("action");
   if (const toml::node* node = t.Find("constraint")) {
-    auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"),
-                                                        std::string(kWhat), locator.file());
+    auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"), locator);
     if (!constraints) return constraints.error();
     ls->constraints = std::move(*constraints);
   }

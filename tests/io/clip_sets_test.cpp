@@ -95,7 +95,41 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownTopLevel", "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n[[segment]]\n",
                 "/data/actions.toml:4:3", "unknown key 'segment'"},
         BadCase{"NoActions", "[[negative]]\nclip = \"w.bvh\"\n", "/data/actions.toml",
-                "no [[action]] tables"}),
+                "no [[action]] tables"},
+        // [[action.constraint]] tables (io/example_constraints.h)
+        BadCase{"ConstraintKey",
+                "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n"
+                "[[action.constraint]]\neffector = \"hand_l\"\ntraget = [0, 0, 2]\n",
+                "/data/actions.toml:6:1",
+                "unknown key 'traget' in action[0].constraint[0], did you mean 'target'?"},
+        BadCase{"ConstraintWithoutEffector",
+                "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n"
+                "[[action.constraint]]\nstart = 1\n",
+                "/data/actions.toml:4:1", "action[0].constraint[0].effector is missing"},
+        BadCase{"ConstraintEffector",
+                "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n"
+                "[[action.constraint]]\neffector = \"elbow_l\"\n",
+                "/data/actions.toml:5:12",
+                "action[0].constraint[0].effector must be one of hand_l, hand_r"},
+        BadCase{"ConstraintPhaseAndTimes",
+                "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n"
+                "[[action.constraint]]\neffector = \"hand_l\"\nstart = 1\nphase = [0, 1]\n",
+                "/data/actions.toml:7:9", "has both phase and start/end"},
+        BadCase{"ConstraintPhaseRange",
+                "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n"
+                "[[action.constraint]]\neffector = \"hand_l\"\nphase = [0.5, 1.5]\n",
+                "/data/actions.toml:6:15",
+                "action[0].constraint[0].phase[1] must be in [0, 1], got 1.5"},
+        BadCase{"ConstraintTarget",
+                "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n"
+                "[[action.constraint]]\neffector = \"hand_l\"\ntarget = [0, 2]\n",
+                "/data/actions.toml:6:10",
+                "action[0].constraint[0].target must be an array of 3 numbers"},
+        BadCase{"ConstraintTargetWord",
+                "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n"
+                "[[action.constraint]]\neffector = \"hand_l\"\ntarget = \"bar\"\n",
+                "/data/actions.toml:6:10",
+                "target must be \"example\" or a world point [x, y, z] [m], got 'bar'"}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });
 
 }  // namespace

@@ -9,14 +9,14 @@
 
 #include "tandem/core/error.h"
 #include "tandem/io/example_constraints.h"
+#include "toml_reader.h"
 
 namespace tandem::io::internal {
 
 // `node` is the value of a `constraint` key; `path` is its place as the user writes it
-// ("action[0].constraint"), `what` the operation errors name ("cannot read action list").
+// ("action[0].constraint"); errors are the locator's (its file and operation).
 Result<std::vector<ExampleConstraint>> ReadExampleConstraints(const toml::node& node,
                                                               const std::string& path,
-                                                              const std::string& what,
-                                                              const std::string& file);
+                                                              const Locator& locator);
 
 }  // namespace tandem::io::internal
