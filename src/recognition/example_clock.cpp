@@ -150,6 +150,7 @@ int PhaseFollower::Match(const FeatureFrame& frame) {
   // velocities weighted more
   const EffectorMask free = (frame.free & kAllEffectors) ? frame.free : kAllEffectors;
   const double k2 = velocity_weight_ * velocity_weight_;
+  if (action_.num_frames == 0) return 0;  // nothing learnt (a model refuses this; be safe)
   distances_.assign(static_cast<std::size_t>(action_.num_frames), 0.0);
   int nearest = 0;
   for (int i = 0; i < action_.num_frames; ++i) {
