@@ -65,6 +65,9 @@ Result<LsPolicy> LsPolicy::Create(LsPolicySpec spec) {
       return Error{std::string(kWhat), "constraint", "end before start"};
     }
   }
+  for (const LsHold& h : spec.holds) {
+    if (!(h.end >= h.start)) return Error{std::string(kWhat), "hold", "end before start"};
+  }
   LsPolicy p(std::move(spec));
   const anim::Skeleton& sk = p.spec_.skeleton;
   const anim::BodyModel& body = p.spec_.body;
@@ -167,6 +170,17 @@ std::size_t LsPolicy::EffectorIndex(anim::Segment effector) const {
       spec_.effectors.begin());
 }
 
+bool LsPolicy::Held(anim::Segment effector, double scene_time) const {
+  // [start, end), as control::Simulation toggles the grip itself
+  bool gripping = false, held = false;
+  for (const LsHold& h : spec_.holds) {
+    if (h.effector != effector) continue;
+    gripping = true;
+    held = held || (h.start <= scene_time && scene_time < h.end);
+  }
+  return !gripping || held;
+}
+
 double LsPolicy::ExampleTime(double t) const {
   const double d = spec_.example.duration();
   if (d <= 0) return 0;
@@ -178,11 +192,12 @@ double LsPolicy::ExampleTime(double t) const {
 }
 
 anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
-  // the example's own clock: its time is the caller's
-  return ApplyAtExampleTime(q_rt, t, dt);
+  // the example's own clock: its time is the scene's
+  return ApplyAtExampleTime(q_rt, t, t, dt);
 }
 
-anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_time, double dt) {
+anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_time,
+                                        double scene_time, double dt) {
   const anim::Skeleton& sk = spec_.skeleton;
   const anim::BodyModel& body = spec_.body;
   TANDEM_ASSERT(q_rt.num_joints() == sk.num_joints(), "q_rt is a pose of the character");
@@ -207,11 +222,17 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
     f.performer[e] = spec_.performer_constrained ? (*spec_.performer_constrained)[e] : contact_[e];
   }
 
-  // 2. the character's: the example's constraints that hold now (steps 4 and 5 use them too)
+  // 2. the character's: the example's constraints that hold now (steps 4 and 5 use them too).
+  // A constraint is on the example's clock, a grip on the scene's: an effector that has let go
+  // of its grip (or not yet taken hold) is free whatever the example says, so x and the repair
+  // treat it as any free effector, and its target no longer keeps it touching the bar (where
+  // the KD support rule would count it as a support)
   active_.clear();
   for (std::size_t i = 0; i < spec_.constraints.size(); ++i) {
     const LsConstraint& c = spec_.constraints[i];
-    if (f.example_time >= c.start && f.example_time <= c.end) active_.push_back(i);
+    if (f.example_time >= c.start && f.example_time <= c.end && Held(c.effector, scene_time)) {
+      active_.push_back(i);
+    }
   }
   f.character.assign(ne, 0);
   for (std::size_t i : active_) f.character[EffectorIndex(spec_.constraints[i].effector)] = 1;
@@ -330,10 +351,14 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
 }
 
 anim::Motion ApplyLsPolicy(LsPolicy& policy, const anim::Motion& performer,
-                           std::vector<LsFrame>* frames, std::span<const double> example_times) {
+                           std::vector<LsFrame>* frames, std::span<const double> example_times,
+                           std::span<const double> scene_times) {
   TANDEM_ASSERT(example_times.empty() ||
                     example_times.size() == static_cast<std::size_t>(performer.num_frames),
                 "one example time per performer frame");
+  TANDEM_ASSERT(
+      scene_times.empty() || scene_times.size() == static_cast<std::size_t>(performer.num_frames),
+      "one scene time per performer frame");
   anim::Motion out;
   out.skeleton = performer.skeleton;
   out.frame_rate = performer.frame_rate;
@@ -341,9 +366,10 @@ anim::Motion ApplyLsPolicy(LsPolicy& policy, const anim::Motion& performer,
   if (frames) frames->clear();
   for (int i = 0; i < performer.num_frames; ++i) {
     const double dt = i > 0 ? 1.0 / performer.frame_rate : 0.0;
-    out.AppendFrame(example_times.empty()
-                        ? policy.Apply(performer.frame(i), i / performer.frame_rate, dt)
-                        : policy.ApplyAtExampleTime(performer.frame(i), example_times[i], dt));
+    const double t = i / performer.frame_rate;
+    out.AppendFrame(policy.ApplyAtExampleTime(performer.frame(i),
+                                              example_times.empty() ? t : example_times[i],
+                                              scene_times.empty() ? t : scene_times[i], dt));
     if (frames) frames->push_back(policy.last());
   }
   return out;

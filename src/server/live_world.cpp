@@ -149,12 +149,13 @@ void LiveWorld::SetLivePose(int c, const PoseFrame& frame, double rate) {
   l.time = started ? 0.0 : l.time + 1.0 / rate;
   if (ls_[c]) {
     // a new performer starts the policy afresh (contact states, x); the example runs on the
-    // simulation's clock, or where the recognizer following the performer says it is
+    // simulation's clock, or where the recognizer following the performer says it is; the
+    // grips are on the simulation's clock either way
     if (started) ls_[c]->Reset();
     const double dt = started ? 0.0 : 1.0 / rate;
     if (follow_[c]) {
       if (started) follow_[c]->Reset();
-      pose = ls_[c]->ApplyAtExampleTime(pose, follow_[c]->Push(pose, l.time), dt);
+      pose = ls_[c]->ApplyAtExampleTime(pose, follow_[c]->Push(pose, l.time), time(), dt);
     } else {
       pose = ls_[c]->Apply(pose, time(), dt);
     }

@@ -181,7 +181,7 @@ TEST_F(LsPolicyTest, TheCallerCanGiveTheExampleTime) {
   }
   // one frame at a time
   given->Reset();
-  given->ApplyAtExampleTime(performer.frame(0), 0.55, 0.0);
+  given->ApplyAtExampleTime(performer.frame(0), 0.55, 0.0, 0.0);
   EXPECT_EQ(given->last().example_time, 0.55);
 }
 
@@ -229,6 +229,55 @@ TEST_F(LsPolicyTest, AJumpOfTheExampleTimeDoesNotPop) {
   }
 }
 
+// The character's grip on a hand (LsPolicySpec::holds, on scene time) gates the example's
+// constraint on that hand, which is on the example's clock: the hand lets go of the bar at 1.5 s
+// of scene time and is free (no repair target: it goes where the composed pose puts it, away
+// from the bar), then takes hold again at 3 s. The scene runs 0.5 s ahead of the frames' own
+// time and the example (1.2 s long) loops back into the constraint's window while the hand is
+// let go: neither brings the constraint back.
+TEST_F(LsPolicyTest, AHandThatLetsGoOfItsGripIsFreeUntilItTakesHoldAgain) {
+  LsPolicySpec spec = Spec();
+  spec.holds = {{.effector = Segment::kHandLeft, .start = 0, .end = 1.5},
+                {.effector = Segment::kHandLeft, .start = 3.0},
+                // a hold on another hand: no business of the left hand's constraint
+                {.effector = Segment::kHandRight, .start = 10, .end = 11}};
+  auto policy = LsPolicy::Create(spec);
+  ASSERT_TRUE(policy.ok()) << policy.error().message();
+  const int n = performer_->num_frames;
+  ASSERT_GT(n / performer_->frame_rate + 0.5, 3.5) << "the take must reach the second hold";
+  std::vector<double> scene(n);
+  for (int f = 0; f < n; ++f) scene[f] = f / performer_->frame_rate + 0.5;
+  std::vector<LsFrame> frames;
+  const anim::Motion out = ApplyLsPolicy(*policy, *performer_, &frames, {}, scene);
+  const std::size_t e = 1;  // hand_l in the default effectors
+  ASSERT_EQ(policy->spec().effectors[e], Segment::kHandLeft);
+  const anim::Skeleton& sk = performer_->skeleton;
+  const int hand = body_->body(Segment::kHandLeft).joint;
+  const Vec3 bar(0.2, 0.1, 2.3);
+  double held_worst = 0, free_nearest = 1e9;
+  int held = 0, free = 0;
+  for (int f = 0; f < n; ++f) {
+    const double at = (anim::ForwardKinematics(sk, out.frame(f))[hand].translation - bar).norm();
+    if (scene[f] < 1.5 || scene[f] >= 3.0) {
+      ++held;
+      ASSERT_EQ(frames[f].targets.size(), 1u) << f;
+      EXPECT_EQ(frames[f].character[e], 1) << f;
+      held_worst = std::max(held_worst, at);
+    } else {
+      ++free;
+      EXPECT_TRUE(frames[f].targets.empty()) << f;
+      EXPECT_EQ(frames[f].character[e], 0) << f;
+      free_nearest = std::min(free_nearest, at);
+    }
+  }
+  RecordProperty("held_grip_error_max_m", std::to_string(held_worst));
+  RecordProperty("free_hand_from_bar_min_m", std::to_string(free_nearest));
+  EXPECT_GT(free, 30);
+  EXPECT_GT(held, 30);
+  EXPECT_LT(held_worst, 0.01);   // on the bar while it holds, before and after
+  EXPECT_GT(free_nearest, 0.3);  // let go, the hand is nowhere near it
+}
+
 TEST_F(LsPolicyTest, BadSpecsAreRefusedWithTheReason) {
   LsPolicySpec spec = Spec();
   spec.constraints[0].effector = Segment::kThorax;
@@ -247,6 +296,12 @@ TEST_F(LsPolicyTest, BadSpecsAreRefusedWithTheReason) {
   spec = Spec();
   spec.performer_constrained = std::vector<std::uint8_t>{1, 1};
   EXPECT_FALSE(LsPolicy::Create(spec).ok());
+
+  spec = Spec();
+  spec.holds = {{.effector = Segment::kHandLeft, .start = 2, .end = 1}};
+  bad = LsPolicy::Create(spec);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().where, "hold") << bad.error().message();
 }
 
 }  // namespace

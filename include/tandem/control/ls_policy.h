@@ -6,7 +6,8 @@
 //   1. the performer's constraint states: each effector in floor contact (anim/contacts.h:
 //      height above z = 0 and speed, with hysteresis), or as given;
 //   2. the character's: an effector is constrained while one of the example's constraints on it
-//      holds at the example's current time;
+//      holds at the example's current time and, where the character grips with that effector
+//      (LsPolicySpec::holds), a grip holds at the scene's current time;
 //   3. x = LsWeights(...) (1 on the branches of S_c^u ∩ S_f^vc), smoothed by a halflife;
 //   4. q^ = ComposeLsPose(q_rt, q_exp, x), the root's translation the example's or q_rt's;
 //   5. repair: SolveIk to the active constraints' targets (a world point, or where the example's
@@ -18,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <vector>
@@ -38,6 +40,17 @@ struct LsConstraint {
   std::optional<Vec3> target_w;  // [m] world point; unset: the example's effector position
 };
 
+// A window of scene time over which the character holds on with an effector physically (a grip
+// on a bar, control::GripSetup). The example's constraints are on the example's clock, which
+// knows nothing of the grip: without this, a hand that has let go of the bar would still be
+// repaired onto it (and, touching it, still be a support of the KD rule), so the body would not
+// really let go.
+struct LsHold {
+  anim::Segment effector = anim::Segment::kHandLeft;
+  double start = 0;                                      // [s] scene time it takes hold
+  double end = std::numeric_limits<double>::infinity();  // [s] lets go (held over [start, end))
+};
+
 struct LsPolicySpec {
   anim::BodyModel body;     // the character's (its skeleton is the example's and q_rt's)
   anim::Skeleton skeleton;  // the character's
@@ -48,6 +61,9 @@ struct LsPolicySpec {
                                           anim::Segment::kHandRight, anim::Segment::kFootLeft,
                                           anim::Segment::kFootRight};
   std::vector<LsConstraint> constraints;
+  // an effector with holds is free (its constraints do not hold) at a scene time outside all of
+  // them; an effector with none is constrained as the example's constraints say
+  std::vector<LsHold> holds;
   // per effector, constrained for the performer; unset: detected from floor contact
   std::optional<std::vector<std::uint8_t>> performer_constrained;
   anim::ContactThresholds contacts;
@@ -87,13 +103,16 @@ class LsPolicy {
   static Result<LsPolicy> Create(LsPolicySpec spec);
 
   // The composed and repaired pose for a performer pose q_rt (of the character's skeleton, in
-  // the world) at time t [s] (the example's clock), dt [s] after the previous call.
+  // the world) at scene time t [s], which is also the example's clock, dt [s] after the
+  // previous call.
   anim::Pose Apply(const anim::Pose& q_rt, double t, double dt);
   // The same with q_exp, and the example's constraints, at `example_time` [s] of the example
   // (0 at its first frame; looped or held past its end as `loop` says) chosen by the caller: the
   // recognized phase of the performance (recognition/example_clock.h, paper 1 section 3: q_exp
-  // "advances with the performance") instead of the example's own clock. dt as in Apply.
-  anim::Pose ApplyAtExampleTime(const anim::Pose& q_rt, double example_time, double dt);
+  // "advances with the performance") instead of the example's own clock. The holds are looked
+  // up at `scene_time` [s]. dt as in Apply.
+  anim::Pose ApplyAtExampleTime(const anim::Pose& q_rt, double example_time, double scene_time,
+                                double dt);
   // Forgets the contact states, x and the previous frame (a new performer).
   void Reset();
 
@@ -106,7 +125,8 @@ class LsPolicy {
   double ExampleTime(double t) const;
   // q_exp at the frame's example time, blended out of a jump of that time (jump_halflife)
   anim::Pose ExamplePose(double example_time, double previous_time, double dt, bool first);
-  std::size_t EffectorIndex(anim::Segment effector) const;  // in spec_.effectors
+  std::size_t EffectorIndex(anim::Segment effector) const;     // in spec_.effectors
+  bool Held(anim::Segment effector, double scene_time) const;  // LsPolicySpec::holds allow it
 
   LsPolicySpec spec_;
   std::vector<int> joints_;                 // (neffectors) skeleton joint of each effector
@@ -133,10 +153,13 @@ class LsPolicy {
 };
 
 // A whole motion through a policy: frame f of `performer` at f / frame_rate. `frames` receives
-// each frame's LsFrame when not null. `example_times` is empty (the example on its own clock,
-// Apply) or (performer.num_frames) [s]: the example time of each frame (ApplyAtExampleTime).
+// each frame's LsFrame when not null. `example_times` is empty (the example on its own clock:
+// f / frame_rate) or (performer.num_frames) [s]: the example time of each frame.
+// `scene_times` is empty (frame f at scene time f / frame_rate) or (performer.num_frames) [s]:
+// the scene time each frame is played at, which the holds are looked up at.
 anim::Motion ApplyLsPolicy(LsPolicy& policy, const anim::Motion& performer,
                            std::vector<LsFrame>* frames = nullptr,
-                           std::span<const double> example_times = {});
+                           std::span<const double> example_times = {},
+                           std::span<const double> scene_times = {});
 
 }  // namespace tandem::control
