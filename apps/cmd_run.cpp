@@ -136,6 +136,9 @@ int RunScene(const RunArgs& args) {
     for (const anim::Body& b : sim->spec().characters[c].body.bodies) {
       csv += fmt::format(",{}.error_m.{}", n, b.name);
     }
+    for (std::size_t g = 0; g < sim->spec().characters[c].grips.size(); ++g) {
+      csv += fmt::format(",{}.grip_distance_m.{}", n, g);
+    }
   }
   csv += "\n";
   std::string events_jsonl;
@@ -164,6 +167,7 @@ int RunScene(const RunArgs& args) {
                          m.tracking_error_max, m.root_height, m.contacts, m.kinetic_energy);
       for (double y : m.y) csv += fmt::format(",{:.4f}", y);
       for (double e : m.body_errors) csv += fmt::format(",{:.5f}", e);
+      for (double d : m.grip_distances) csv += fmt::format(",{:.5f}", d);
       const anim::Pose simulated = sim->SimulatedPose(c);
       recorded[c].simulated.AppendFrame(simulated);
       // an LS character: how far the simulated effectors are from the repair's targets

@@ -262,10 +262,12 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   m.target_root_height = target.bodies_w[0].translation.z();
   m.kinetic_energy = s.kinetic_energy;
   m.grip_errors.resize(setup.grips.size());
+  m.grip_distances.resize(setup.grips.size());
   for (std::size_t g = 0; g < setup.grips.size(); ++g) {
     const int grip = first_grip_[c] + static_cast<int>(g);
-    m.grip_errors[g] = world_.grip_active(grip) ? world_.GripError(grip)
-                                                : std::numeric_limits<double>::quiet_NaN();
+    m.grip_distances[g] = world_.GripError(grip);
+    m.grip_errors[g] =
+        world_.grip_active(grip) ? m.grip_distances[g] : std::numeric_limits<double>::quiet_NaN();
   }
   m.contacts = static_cast<int>(std::count_if(
       contacts.begin(), contacts.end(), [&](const auto& k) { return InvolvesCharacter(k, c); }));

@@ -85,6 +85,9 @@ struct CharacterMetrics {
   bool has_fallen = false;          // fallen at any step so far
   // (ngrips of the character) [m] each grip's distance from its target while it holds, else NaN
   std::vector<double> grip_errors;
+  // (ngrips of the character) [m] each grip's anchor (the wrist) from its target, holding or not:
+  // how far a hand that let go has come away from the bar
+  std::vector<double> grip_distances;
 };
 
 struct SimulationEvent {
