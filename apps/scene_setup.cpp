@@ -82,6 +82,19 @@ void MoveMotion(anim::Motion& motion, const Transform& move) {
   }
 }
 
+// [s] The first scene time at which the simulation plays motion time m of the character's motion
+// (control::Simulation::MotionTime, start + t, inverted on its first pass). A frame before
+// `start` is played a loop later, or never without a loop (0 then: the first target is still
+// interpolated from it). The motion is composed once, so a looping or held motion repeats the
+// grip states of the first time each frame is played.
+double FirstSceneTime(const control::CharacterSetup& setup, double m) {
+  const double t = m - setup.start;
+  if (t >= 0) return t;
+  const double duration = setup.motion.duration();
+  if (!setup.loop || duration <= 0) return 0;
+  return t + std::ceil(-t / duration) * duration;
+}
+
 // An LS policy's example as the scene chose it.
 struct BuiltLs {
   control::LsPolicySpec spec;
@@ -280,6 +293,22 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
     // and the offset (control::PlaceMotion)
     out.placements.push_back(Transform{Quat(Eigen::AngleAxisd(c.yaw, Vec3::UnitZ())), c.offset} *
                              Transform{Quat::Identity(), Vec3(0, 0, -loaded->floor_height)});
+    // grips: the segment's body holds on at its joint (a hand at the wrist)
+    for (std::size_t g = 0; g < c.grips.size(); ++g) {
+      const io::SceneGrip& grip = c.grips[g];
+      const int body = setup.body.segment_to_body[static_cast<int>(grip.segment)];
+      if (body < 0) {
+        return Error{"cannot set up the scene",
+                     fmt::format("character[{}].grip[{}]", spec.characters.size(), g),
+                     fmt::format("{} has no body for segment '{}'", c.name,
+                                 anim::SegmentName(grip.segment))};
+      }
+      setup.grips.push_back(
+          control::GripSetup{.body = body,
+                             .target_w = grip.target,
+                             .start = grip.start,
+                             .end = grip.end.value_or(std::numeric_limits<double>::infinity())});
+    }
     // an LS policy: the character's target becomes the composed and repaired motion
     out.ls_frames.emplace_back();
     out.ls_follow.emplace_back();
@@ -288,8 +317,6 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
       const std::string path = fmt::format("character[{}].ls", spec.characters.size());
       auto ls = BuildLs(*c.ls, setup, path);
       if (!ls) return ls.error();
-      auto policy = control::LsPolicy::Create(ls->spec);
-      if (!policy) return policy.error();
       std::vector<double> example_times;  // empty: the example's own clock
       if (c.ls->recognizer) {
         // q_exp's time from the recognizer following the performer, frame by frame as a live
@@ -307,25 +334,17 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
         }
         out.ls_follow.back() = std::move(*follow);
       }
-      setup.motion =
-          control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back(), example_times);
+      // the policy with the grips above: a hand's constraints hold only while it grips
       setup.ls = std::move(ls->spec);
-    }
-    // grips: the segment's body holds on at its joint (a hand at the wrist)
-    for (std::size_t g = 0; g < c.grips.size(); ++g) {
-      const io::SceneGrip& grip = c.grips[g];
-      const int body = setup.body.segment_to_body[static_cast<int>(grip.segment)];
-      if (body < 0) {
-        return Error{"cannot set up the scene",
-                     fmt::format("character[{}].grip[{}]", spec.characters.size(), g),
-                     fmt::format("{} has no body for segment '{}'", c.name,
-                                 anim::SegmentName(grip.segment))};
+      auto policy = control::CreateLsPolicy(setup);
+      if (!policy) return policy.error();
+      // the grips are on scene time, the motion's frames on motion time
+      std::vector<double> scene_times(setup.motion.num_frames);
+      for (int f = 0; f < setup.motion.num_frames; ++f) {
+        scene_times[f] = FirstSceneTime(setup, f / setup.motion.frame_rate);
       }
-      setup.grips.push_back(
-          control::GripSetup{.body = body,
-                             .target_w = grip.target,
-                             .start = grip.start,
-                             .end = grip.end.value_or(std::numeric_limits<double>::infinity())});
+      setup.motion = control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back(),
+                                            example_times, scene_times);
     }
     spec.characters.push_back(std::move(setup));
   }

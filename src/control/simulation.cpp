@@ -59,6 +59,19 @@ Result<CharacterSetup> PrepareCharacter(std::string name, const anim::Motion& ca
   return setup;
 }
 
+Result<LsPolicy> CreateLsPolicy(const CharacterSetup& setup) {
+  TANDEM_ASSERT(setup.ls.has_value(), "the character has an LS policy");
+  LsPolicySpec spec = *setup.ls;
+  for (const GripSetup& g : setup.grips) {
+    if (g.body < 0 || g.body >= setup.body.num_bodies()) {
+      return Error{"cannot set up the LS policy", setup.name, "a grip's body is not on the body"};
+    }
+    spec.holds.push_back(
+        {.effector = setup.body.bodies[g.body].segment, .start = g.start, .end = g.end});
+  }
+  return LsPolicy::Create(std::move(spec));
+}
+
 Simulation::Simulation(SimulationSpec spec, physics::World world)
     : spec_(std::move(spec)), world_(std::move(world)) {}
 

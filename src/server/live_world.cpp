@@ -47,7 +47,8 @@ Result<LiveWorld> LiveWorld::Create(
   live.ls_.resize(spec.characters.size());
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     if (!spec.characters[c].ls) continue;
-    auto policy = control::LsPolicy::Create(*spec.characters[c].ls);
+    // with the character's grips: a hand's constraints hold only while it grips
+    auto policy = control::CreateLsPolicy(spec.characters[c]);
     if (!policy) {
       return Error{"cannot start the live world",
                    fmt::format("character '{}': {}", spec.characters[c].name, policy.error().where),

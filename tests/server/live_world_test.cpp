@@ -212,6 +212,77 @@ TEST(LiveWorld, LivePerformerDrivesACharacterHangingFromAGrip) {
   EXPECT_FALSE(live->simulation().metrics(0).has_fallen);
 }
 
+// Letting go live (examples/hang_letgo.toml's setup, built by hand as above): the grip ends at
+// 0.5 s, and with it the policy's constraint on the same hand (control::CreateLsPolicy couples
+// them on the simulation's clock). The performer frames after it get no repair target, the hand
+// is no longer a support (its y falls from 1) and the body drops from the bar to the floor.
+TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
+  control::SimulationSpec spec = testing::WalkSpec(1);
+  control::CharacterSetup& setup = spec.characters[0];
+  auto example = io::ReadBvh(testing::SourceDir() / "examples" / "hang_swing.bvh");
+  ASSERT_TRUE(example) << example.error().message();
+  const Vec3 bar(0, 0, 2.24);
+  const double let_go = 0.5;  // [s]
+  control::LsPolicySpec ls;
+  ls.body = setup.body;
+  ls.skeleton = setup.motion.skeleton;
+  ls.reference = setup.motion.frame(0);
+  ls.example = example->motion;
+  ls.example.skeleton = ls.skeleton;
+  ls.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
+  ls.constraints.push_back({.effector = anim::Segment::kHandLeft,
+                            .start = 0,
+                            .end = ls.example.duration(),
+                            .target_w = bar});
+  setup.ls = std::move(ls);
+  setup.controller = control::ControllerKind::kKd;
+  const int hand = setup.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  setup.grips.push_back({.body = hand, .target_w = bar, .end = let_go});
+  auto policy = control::CreateLsPolicy(setup);
+  ASSERT_TRUE(policy) << policy.error().message();
+  setup.motion = control::ApplyLsPolicy(*policy, setup.motion);
+  // a grip on a body the character does not have is refused, naming the character
+  control::CharacterSetup stray = setup;
+  stray.grips[0].body = stray.body.num_bodies();
+  auto refused = control::CreateLsPolicy(stray);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().where, stray.name) << refused.error().message();
+  auto live = LiveWorld::Create(std::move(spec));
+  ASSERT_TRUE(live) << live.error().message();
+  const anim::Motion& clip = testing::WalkClip();
+  const int first = anim::LeadingPoseFrames(clip);
+  const double step = 1.0 / clip.frame_rate;
+  double held_worst = 0, free_farthest = 0, hanging_root = 0, lowest_root = 1e9, free_hand_y = 1;
+  for (int f = 0; f < 45; ++f) {
+    const double t = live->time();
+    live->SetLivePose(0, FrameOf(clip, first + f, f), clip.frame_rate);
+    const control::LsFrame* lf = live->ls_frame(0);
+    ASSERT_NE(lf, nullptr);
+    EXPECT_EQ(lf->targets.size(), t < let_go ? 1u : 0u) << t;
+    for (int s = 0; s < static_cast<int>(step / live->spec().timestep); ++s) {
+      live->Step();
+      const control::CharacterMetrics& m = live->simulation().metrics(0);
+      ASSERT_EQ(m.grip_distances.size(), 1u);
+      if (live->time() < let_go) {
+        held_worst = std::max(held_worst, m.grip_distances[0]);
+        hanging_root = m.root_height;
+      } else {
+        free_farthest = std::max(free_farthest, m.grip_distances[0]);
+        lowest_root = std::min(lowest_root, m.root_height);
+      }
+      if (live->time() > let_go + 0.3) free_hand_y = std::min(free_hand_y, m.y[hand]);
+    }
+  }
+  RecordProperty("free_hand_from_bar_max_m", std::to_string(free_farthest));
+  RecordProperty("pelvis_drop_m", std::to_string(hanging_root - lowest_root));
+  EXPECT_LT(held_worst, 0.01) << "the wrist left the bar before letting go";
+  EXPECT_GT(free_farthest, 0.3) << "the hand did not come away from the bar";
+  // the walker's legs are planted, so the character lands on its feet: the pelvis drops by
+  // the ~0.3 m the hanging feet were above the floor
+  EXPECT_GT(hanging_root - lowest_root, 0.2) << "the body did not drop";
+  EXPECT_LT(free_hand_y, 0.5) << "the hand that let go is still a support";
+}
+
 // Issue 5: a recognizer following the live performer drives q_exp. The character's example is
 // a shared Bandai take raising the right hand; the performer streams the same take 1.4 times as
 // fast. While the clock follows, the policy's example time is where the performer is in it.

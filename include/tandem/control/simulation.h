@@ -162,6 +162,13 @@ class Simulation {
   std::vector<SimulationEvent> events_;
 };
 
+// The character's LS policy (setup.ls, which must be set), its grips added as holds
+// (LsPolicySpec::holds, on scene time): while no grip of a body holds, the LS constraints on that
+// body's segment do not hold either, so the hand that lets go of the bar is free. The offline
+// composition (apps/scene_setup.cpp) and the live one (server/live_world.h) both create the
+// policy here, so a scene lets go alike in `tandem run` and `tandem serve`.
+Result<LsPolicy> CreateLsPolicy(const CharacterSetup& setup);
+
 // The motion moved into the world: the floor (EstimateFloorHeight) lowered to z = 0, then turned
 // by `yaw` [rad] about Z and shifted by `offset` [m].
 anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body, double yaw,
