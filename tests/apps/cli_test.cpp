@@ -182,6 +182,34 @@ TEST_F(CliTest, HangScenarioKeepsTheGripOnTheBar) {
   }
 }
 
+// metrics.csv of `tandem run` (docs/cli.md): the header's column names and a row of numbers per
+// output frame.
+struct MetricsCsv {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  // the column named `name` (a missing one fails the test, and rows' .at() then throws)
+  std::size_t Column(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<std::size_t>(it - header.begin());
+  }
+};
+
+MetricsCsv ReadMetricsCsv(const fs::path& file) {
+  MetricsCsv csv;
+  std::ifstream in(file);
+  std::string line;
+  if (!std::getline(in, line)) return csv;
+  std::istringstream head(line);
+  for (std::string cell; std::getline(head, cell, ',');) csv.header.push_back(cell);
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::vector<double>& v = csv.rows.emplace_back();
+    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
+  }
+  return csv;
+}
+
 // The physically hanging character (examples/hang_physical.toml): the grip carries the body, the
 // KD weights count from the gripping hand, and a ball swings the body on the grip.
 TEST_F(CliTest, PhysicalHangHoldsTheBarAndSwingsWhenHit) {
@@ -201,34 +229,20 @@ TEST_F(CliTest, PhysicalHangHoldsTheBarAndSwingsWhenHit) {
   EXPECT_LT(c["ls"]["simulated_constraint_error_max_m"].get<double>(), 0.01);
 
   // metrics.csv: y per body, the root's height, the pelvis's tracking error over time
-  std::ifstream in(dir_ / "metrics.csv");
-  std::string line;
-  ASSERT_TRUE(std::getline(in, line));
-  std::vector<std::string> header;
-  {
-    std::istringstream row(line);
-    for (std::string cell; std::getline(row, cell, ',');) header.push_back(cell);
-  }
-  const auto column = [&](const std::string& name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    EXPECT_NE(it, header.end()) << name;
-    return static_cast<std::size_t>(it - header.begin());
-  };
-  const std::size_t time = column("time_s"), root = column("hanger.root_height_m"),
-                    y_foot = column("hanger.y.foot_l"), y_hand = column("hanger.y.hand_l"),
-                    pelvis = column("hanger.error_m.pelvis");
+  const MetricsCsv csv = ReadMetricsCsv(dir_ / "metrics.csv");
+  ASSERT_FALSE(csv.rows.empty());
+  const std::size_t time = csv.Column("time_s"), root = csv.Column("hanger.root_height_m"),
+                    y_foot = csv.Column("hanger.y.foot_l"), y_hand = csv.Column("hanger.y.hand_l"),
+                    pelvis = csv.Column("hanger.error_m.pelvis");
   double before_hit = 0, after_hit = 0, lowest_root = 1e9, largest_leg_y = 0, lowest_hand_y = 1;
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::istringstream row(line);
-    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
-    const double t = v[time];
+  for (const std::vector<double>& v : csv.rows) {
+    const double t = v.at(time);
     if (t < 0.1) continue;  // the first frames: the weights ramp from their start
-    lowest_root = std::min(lowest_root, v[root]);
-    largest_leg_y = std::max(largest_leg_y, v[y_foot]);
-    if (t < 3.0) lowest_hand_y = std::min(lowest_hand_y, v[y_hand]);
-    if (t >= 2.0 && t < 3.0) before_hit = std::max(before_hit, v[pelvis]);
-    if (t >= 3.1 && t < 4.0) after_hit = std::max(after_hit, v[pelvis]);
+    lowest_root = std::min(lowest_root, v.at(root));
+    largest_leg_y = std::max(largest_leg_y, v.at(y_foot));
+    if (t < 3.0) lowest_hand_y = std::min(lowest_hand_y, v.at(y_hand));
+    if (t >= 2.0 && t < 3.0) before_hit = std::max(before_hit, v.at(pelvis));
+    if (t >= 3.1 && t < 4.0) after_hit = std::max(after_hit, v.at(pelvis));
   }
   EXPECT_GT(lowest_root, 1.0) << "the body sank toward the floor";
   EXPECT_LT(largest_leg_y, 0.01) << "the legs, seven bodies from the grip, should be dynamic";
