@@ -250,6 +250,58 @@ TEST_F(CliTest, PhysicalHangHoldsTheBarAndSwingsWhenHit) {
   EXPECT_GT(after_hit, 1.5 * before_hit) << "the ball did not swing the body";
 }
 
+// examples/hang_letgo.toml: the hanging character of hang_physical.toml lets go at 3.5 s. The
+// LS constraint on the gripping hand ends with the grip (control::CreateLsPolicy), so the hand
+// is free: the repair no longer puts it on the bar, it is no longer a support (y), and the body
+// drops to the floor. Without the coupling the repaired hand stayed on the bar, touching it, as
+// a y = 1 support whose servo held the body up (the pelvis 2 cm lower, the wrist 3.5 cm off).
+TEST_F(CliTest, HangLetGoDropsTheBodyFromTheBar) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "hang_letgo.toml";
+  const CliRun r =
+      Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& c = j["characters"][0];
+  EXPECT_EQ(c["divergences"].get<int>(), 0);
+  ASSERT_EQ(c["grips"].size(), 1u) << r.out;
+  const auto& grip = c["grips"][0];
+  const double let_go = 3.5;  // [s] the grip's end
+  EXPECT_NEAR(grip["held_s"].get<double>(), let_go, 0.01);
+  EXPECT_LT(grip["error_max_m"].get<double>(), 0.01) << "the wrist left the bar while holding";
+  // the policy's constraint held over the frames before the let-go only
+  const auto& ls = c["ls"];
+  EXPECT_NEAR(ls["constrained_frames"].get<int>(), let_go * 30, 1.5);  // stand_wave.bvh: 30 Hz
+  EXPECT_LT(ls["constraint_error_max_m"].get<double>(), 0.01);
+
+  const MetricsCsv csv = ReadMetricsCsv(dir_ / "metrics.csv");
+  ASSERT_FALSE(csv.rows.empty());
+  const std::size_t time = csv.Column("time_s"), root = csv.Column("hanger.root_height_m"),
+                    wrist = csv.Column("hanger.grip_distance_m.0"),
+                    y_hand = csv.Column("hanger.y.hand_l");
+  double held_wrist = 0, hanging_root = 1e9, free_wrist = 0, lowest_root = 1e9, falling_hand_y = 0;
+  for (const std::vector<double>& v : csv.rows) {
+    const double t = v.at(time);
+    if (t < let_go) {
+      held_wrist = std::max(held_wrist, v.at(wrist));
+      if (t >= 0.1) hanging_root = std::min(hanging_root, v.at(root));
+    } else {
+      free_wrist = std::max(free_wrist, v.at(wrist));
+      lowest_root = std::min(lowest_root, v.at(root));
+    }
+    // in the air, 0.1 s after letting go (the weights' filter has let the hand's y go by then)
+    if (t >= let_go + 0.1 && t < let_go + 0.15) {
+      falling_hand_y = std::max(falling_hand_y, v.at(y_hand));
+    }
+  }
+  RecordProperty("free_wrist_from_bar_max_m", std::to_string(free_wrist));
+  RecordProperty("pelvis_drop_m", std::to_string(hanging_root - lowest_root));
+  EXPECT_LT(held_wrist, 0.01) << "the wrist left the bar before letting go";
+  EXPECT_GT(hanging_root, 1.0) << "the body did not hang before letting go";
+  EXPECT_GT(free_wrist, 0.3) << "the hand did not come away from the bar";
+  EXPECT_GT(hanging_root - lowest_root, 0.5) << "the body did not drop";
+  EXPECT_LT(falling_hand_y, 0.05) << "the hand that let go is still a support";
+}
+
 // examples/hang_follow.toml: the performer waves 1.5 s later and at 0.8 times the tempo of the
 // example's wave; while the recognizer follows, q_exp's time is where the performer is in the
 // example (the example's own clock would be 1.8-2.4 s off over the same frames).
