@@ -47,7 +47,8 @@ Result<LiveWorld> LiveWorld::Create(
   live.ls_.resize(spec.characters.size());
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     if (!spec.characters[c].ls) continue;
-    auto policy = control::LsPolicy::Create(*spec.characters[c].ls);
+    // with the character's grips: a hand's constraints hold only while it grips
+    auto policy = control::CreateLsPolicy(spec.characters[c]);
     if (!policy) {
       return Error{"cannot start the live world",
                    fmt::format("character '{}': {}", spec.characters[c].name, policy.error().where),
@@ -149,12 +150,13 @@ void LiveWorld::SetLivePose(int c, const PoseFrame& frame, double rate) {
   l.time = started ? 0.0 : l.time + 1.0 / rate;
   if (ls_[c]) {
     // a new performer starts the policy afresh (contact states, x); the example runs on the
-    // simulation's clock, or where the recognizer following the performer says it is
+    // simulation's clock, or where the recognizer following the performer says it is; the
+    // grips are on the simulation's clock either way
     if (started) ls_[c]->Reset();
     const double dt = started ? 0.0 : 1.0 / rate;
     if (follow_[c]) {
       if (started) follow_[c]->Reset();
-      pose = ls_[c]->ApplyAtExampleTime(pose, follow_[c]->Push(pose, l.time), dt);
+      pose = ls_[c]->ApplyAtExampleTime(pose, follow_[c]->Push(pose, l.time), time(), dt);
     } else {
       pose = ls_[c]->Apply(pose, time(), dt);
     }

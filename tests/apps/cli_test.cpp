@@ -182,6 +182,34 @@ TEST_F(CliTest, HangScenarioKeepsTheGripOnTheBar) {
   }
 }
 
+// metrics.csv of `tandem run` (docs/cli.md): the header's column names and a row of numbers per
+// output frame.
+struct MetricsCsv {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  // the column named `name` (a missing one fails the test, and rows' .at() then throws)
+  std::size_t Column(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<std::size_t>(it - header.begin());
+  }
+};
+
+MetricsCsv ReadMetricsCsv(const fs::path& file) {
+  MetricsCsv csv;
+  std::ifstream in(file);
+  std::string line;
+  if (!std::getline(in, line)) return csv;
+  std::istringstream head(line);
+  for (std::string cell; std::getline(head, cell, ',');) csv.header.push_back(cell);
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::vector<double>& v = csv.rows.emplace_back();
+    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
+  }
+  return csv;
+}
+
 // The physically hanging character (examples/hang_physical.toml): the grip carries the body, the
 // KD weights count from the gripping hand, and a ball swings the body on the grip.
 TEST_F(CliTest, PhysicalHangHoldsTheBarAndSwingsWhenHit) {
@@ -201,39 +229,77 @@ TEST_F(CliTest, PhysicalHangHoldsTheBarAndSwingsWhenHit) {
   EXPECT_LT(c["ls"]["simulated_constraint_error_max_m"].get<double>(), 0.01);
 
   // metrics.csv: y per body, the root's height, the pelvis's tracking error over time
-  std::ifstream in(dir_ / "metrics.csv");
-  std::string line;
-  ASSERT_TRUE(std::getline(in, line));
-  std::vector<std::string> header;
-  {
-    std::istringstream row(line);
-    for (std::string cell; std::getline(row, cell, ',');) header.push_back(cell);
-  }
-  const auto column = [&](const std::string& name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    EXPECT_NE(it, header.end()) << name;
-    return static_cast<std::size_t>(it - header.begin());
-  };
-  const std::size_t time = column("time_s"), root = column("hanger.root_height_m"),
-                    y_foot = column("hanger.y.foot_l"), y_hand = column("hanger.y.hand_l"),
-                    pelvis = column("hanger.error_m.pelvis");
+  const MetricsCsv csv = ReadMetricsCsv(dir_ / "metrics.csv");
+  ASSERT_FALSE(csv.rows.empty());
+  const std::size_t time = csv.Column("time_s"), root = csv.Column("hanger.root_height_m"),
+                    y_foot = csv.Column("hanger.y.foot_l"), y_hand = csv.Column("hanger.y.hand_l"),
+                    pelvis = csv.Column("hanger.error_m.pelvis");
   double before_hit = 0, after_hit = 0, lowest_root = 1e9, largest_leg_y = 0, lowest_hand_y = 1;
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::istringstream row(line);
-    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
-    const double t = v[time];
+  for (const std::vector<double>& v : csv.rows) {
+    const double t = v.at(time);
     if (t < 0.1) continue;  // the first frames: the weights ramp from their start
-    lowest_root = std::min(lowest_root, v[root]);
-    largest_leg_y = std::max(largest_leg_y, v[y_foot]);
-    if (t < 3.0) lowest_hand_y = std::min(lowest_hand_y, v[y_hand]);
-    if (t >= 2.0 && t < 3.0) before_hit = std::max(before_hit, v[pelvis]);
-    if (t >= 3.1 && t < 4.0) after_hit = std::max(after_hit, v[pelvis]);
+    lowest_root = std::min(lowest_root, v.at(root));
+    largest_leg_y = std::max(largest_leg_y, v.at(y_foot));
+    if (t < 3.0) lowest_hand_y = std::min(lowest_hand_y, v.at(y_hand));
+    if (t >= 2.0 && t < 3.0) before_hit = std::max(before_hit, v.at(pelvis));
+    if (t >= 3.1 && t < 4.0) after_hit = std::max(after_hit, v.at(pelvis));
   }
   EXPECT_GT(lowest_root, 1.0) << "the body sank toward the floor";
   EXPECT_LT(largest_leg_y, 0.01) << "the legs, seven bodies from the grip, should be dynamic";
   EXPECT_GT(lowest_hand_y, 0.99) << "the gripping hand is the support (y = 1)";
   EXPECT_GT(after_hit, 1.5 * before_hit) << "the ball did not swing the body";
+}
+
+// examples/hang_letgo.toml: the hanging character of hang_physical.toml lets go at 3.5 s. The
+// LS constraint on the gripping hand ends with the grip (control::CreateLsPolicy), so the hand
+// is free: the repair no longer puts it on the bar, it is no longer a support (y), and the body
+// drops to the floor. Without the coupling the repaired hand stayed on the bar, touching it, as
+// a y = 1 support whose servo held the body up (the pelvis 2 cm lower, the wrist 3.5 cm off).
+TEST_F(CliTest, HangLetGoDropsTheBodyFromTheBar) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "hang_letgo.toml";
+  const CliRun r =
+      Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& c = j["characters"][0];
+  EXPECT_EQ(c["divergences"].get<int>(), 0);
+  ASSERT_EQ(c["grips"].size(), 1u) << r.out;
+  const auto& grip = c["grips"][0];
+  const double let_go = 3.5;  // [s] the grip's end
+  EXPECT_NEAR(grip["held_s"].get<double>(), let_go, 0.01);
+  EXPECT_LT(grip["error_max_m"].get<double>(), 0.01) << "the wrist left the bar while holding";
+  // the policy's constraint held over the frames before the let-go only
+  const auto& ls = c["ls"];
+  EXPECT_NEAR(ls["constrained_frames"].get<int>(), let_go * 30, 1.5);  // stand_wave.bvh: 30 Hz
+  EXPECT_LT(ls["constraint_error_max_m"].get<double>(), 0.01);
+
+  const MetricsCsv csv = ReadMetricsCsv(dir_ / "metrics.csv");
+  ASSERT_FALSE(csv.rows.empty());
+  const std::size_t time = csv.Column("time_s"), root = csv.Column("hanger.root_height_m"),
+                    wrist = csv.Column("hanger.grip_distance_m.0"),
+                    y_hand = csv.Column("hanger.y.hand_l");
+  double held_wrist = 0, hanging_root = 1e9, free_wrist = 0, lowest_root = 1e9, falling_hand_y = 0;
+  for (const std::vector<double>& v : csv.rows) {
+    const double t = v.at(time);
+    if (t < let_go) {
+      held_wrist = std::max(held_wrist, v.at(wrist));
+      if (t >= 0.1) hanging_root = std::min(hanging_root, v.at(root));
+    } else {
+      free_wrist = std::max(free_wrist, v.at(wrist));
+      lowest_root = std::min(lowest_root, v.at(root));
+    }
+    // in the air, 0.1 s after letting go (the weights' filter has let the hand's y go by then)
+    if (t >= let_go + 0.1 && t < let_go + 0.15) {
+      falling_hand_y = std::max(falling_hand_y, v.at(y_hand));
+    }
+  }
+  RecordProperty("free_wrist_from_bar_max_m", std::to_string(free_wrist));
+  RecordProperty("pelvis_drop_m", std::to_string(hanging_root - lowest_root));
+  EXPECT_LT(held_wrist, 0.01) << "the wrist left the bar before letting go";
+  EXPECT_GT(hanging_root, 1.0) << "the body did not hang before letting go";
+  EXPECT_GT(free_wrist, 0.3) << "the hand did not come away from the bar";
+  EXPECT_GT(hanging_root - lowest_root, 0.5) << "the body did not drop";
+  EXPECT_LT(falling_hand_y, 0.05) << "the hand that let go is still a support";
 }
 
 // examples/hang_follow.toml: the performer waves 1.5 s later and at 0.8 times the tempo of the

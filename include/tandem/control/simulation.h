@@ -85,6 +85,9 @@ struct CharacterMetrics {
   bool has_fallen = false;          // fallen at any step so far
   // (ngrips of the character) [m] each grip's distance from its target while it holds, else NaN
   std::vector<double> grip_errors;
+  // (ngrips of the character) [m] each grip's anchor (the wrist) from its target, holding or not:
+  // how far a hand that let go has come away from the bar
+  std::vector<double> grip_distances;
 };
 
 struct SimulationEvent {
@@ -158,6 +161,13 @@ class Simulation {
   std::vector<int> first_grip_;  // (ncharacters) the world's index of each character's first grip
   std::vector<SimulationEvent> events_;
 };
+
+// The character's LS policy (setup.ls, which must be set), its grips added as holds
+// (LsPolicySpec::holds, on scene time): while no grip of a body holds, the LS constraints on that
+// body's segment do not hold either, so the hand that lets go of the bar is free. The offline
+// composition (apps/scene_setup.cpp) and the live one (server/live_world.h) both create the
+// policy here, so a scene lets go alike in `tandem run` and `tandem serve`.
+Result<LsPolicy> CreateLsPolicy(const CharacterSetup& setup);
 
 // The motion moved into the world: the floor (EstimateFloorHeight) lowered to z = 0, then turned
 // by `yaw` [rad] about Z and shifted by `offset` [m].
