@@ -171,12 +171,11 @@ std::size_t LsPolicy::EffectorIndex(anim::Segment effector) const {
 }
 
 bool LsPolicy::Held(anim::Segment effector, double scene_time) const {
-  // [start, end), as control::Simulation toggles the grip itself
   bool gripping = false, held = false;
   for (const LsHold& h : spec_.holds) {
     if (h.effector != effector) continue;
     gripping = true;
-    held = held || (h.start <= scene_time && scene_time < h.end);
+    held = held || h.HoldsAt(scene_time);
   }
   return !gripping || held;
 }

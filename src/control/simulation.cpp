@@ -98,7 +98,7 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
                                            .body = g.body,
                                            .anchor_l = g.anchor_l,
                                            .target_w = g.target_w,
-                                           .active = g.start <= 0 && 0 < g.end});
+                                           .active = g.HoldsAt(0)});
     }
   }
   for (const AimedLaunch& a : spec.aimed_launches) {
@@ -175,7 +175,7 @@ void Simulation::Step() {
     const std::vector<GripSetup>& grips = spec_.characters[c].grips;
     for (std::size_t g = 0; g < grips.size(); ++g) {
       const int grip = first_grip_[c] + static_cast<int>(g);
-      const bool holds = grips[g].start <= t_next && t_next < grips[g].end;
+      const bool holds = grips[g].HoldsAt(t_next);
       if (holds != world_.grip_active(grip)) world_.SetGrip(grip, holds);
     }
   }

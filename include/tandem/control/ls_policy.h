@@ -49,6 +49,8 @@ struct LsHold {
   anim::Segment effector = anim::Segment::kHandLeft;
   double start = 0;                                      // [s] scene time it takes hold
   double end = std::numeric_limits<double>::infinity();  // [s] lets go (held over [start, end))
+
+  bool HoldsAt(double t) const { return start <= t && t < end; }  // as GripSetup::HoldsAt
 };
 
 struct LsPolicySpec {

@@ -33,6 +33,8 @@ struct GripSetup {
   Vec3 target_w = Vec3::Zero();  // [m] where, in the world
   double start = 0;              // [s] takes hold (simulation time)
   double end = std::numeric_limits<double>::infinity();  // [s] lets go
+
+  bool HoldsAt(double t) const { return start <= t && t < end; }  // over [start, end)
 };
 
 struct CharacterSetup {
