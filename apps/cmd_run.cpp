@@ -111,6 +111,10 @@ int RunScene(const RunArgs& args) {
     r.simulated.skeleton = spec.characters[c].motion.skeleton;
     r.simulated.frame_rate = scene->output_rate;
     r.file_scale = built->file_scales[c];
+    const std::size_t grips = spec.characters[c].grips.size();
+    r.grip_error_max.assign(grips, 0.0);
+    r.grip_error_sum.assign(grips, 0.0);
+    r.grip_steps.assign(grips, 0);
     recorded.push_back(std::move(r));
   }
 
@@ -211,9 +215,6 @@ int RunScene(const RunArgs& args) {
       recorded[c].error_max = std::max(recorded[c].error_max, m.tracking_error_max);
       ++recorded[c].steps;
       Recorded& r = recorded[c];
-      r.grip_error_max.resize(m.grip_errors.size(), 0.0);
-      r.grip_error_sum.resize(m.grip_errors.size(), 0.0);
-      r.grip_steps.resize(m.grip_errors.size(), 0);
       for (std::size_t g = 0; g < m.grip_errors.size(); ++g) {
         if (std::isnan(m.grip_errors[g])) continue;  // not holding
         r.grip_error_max[g] = std::max(r.grip_error_max[g], m.grip_errors[g]);
@@ -259,7 +260,7 @@ int RunScene(const RunArgs& args) {
     nlohmann::json grips = nlohmann::json::array();
     const control::CharacterSetup& setup = sim->spec().characters[c];
     for (std::size_t g = 0; g < setup.grips.size(); ++g) {
-      const long held = g < r.grip_steps.size() ? r.grip_steps[g] : 0;
+      const long held = r.grip_steps[g];
       grips.push_back({{"body", setup.body.bodies[setup.grips[g].body].name},
                        {"target",
                         {setup.grips[g].target_w.x(), setup.grips[g].target_w.y(),
