@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "error_spread.h"
 #include "tandem/anim/sampling.h"
@@ -20,6 +21,29 @@ PoseFrame FrameOf(const anim::Motion& clip, int f, std::uint32_t seq) {
   for (int j = 0; j < clip.num_joints(); ++j)
     frame.rotations.push_back(clip.rotation_frames()(f, j));
   return frame;
+}
+
+// An LS policy for a live walker hanging from a bar, built by hand as apps/scene_setup.cpp builds
+// examples/hang.toml's: the example is examples/hang_swing.bvh (the same joints; the character's
+// bone offsets), the left hand held on `bar` over the whole example (unset: where the example's
+// own hand is), the performer's feet planted.
+control::LsPolicySpec HangingFrom(const control::CharacterSetup& setup,
+                                  std::optional<Vec3> bar = std::nullopt) {
+  auto example = io::ReadBvh(testing::SourceDir() / "examples" / "hang_swing.bvh");
+  EXPECT_TRUE(example) << example.error().message();
+  control::LsPolicySpec ls;
+  ls.body = setup.body;
+  ls.skeleton = setup.motion.skeleton;
+  ls.reference = setup.motion.frame(0);
+  if (!example) return ls;
+  ls.example = example->motion;
+  ls.example.skeleton = ls.skeleton;
+  ls.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
+  ls.constraints.push_back({.effector = anim::Segment::kHandLeft,
+                            .start = 0,
+                            .end = ls.example.duration(),
+                            .target_w = bar});
+  return ls;
 }
 
 TEST(LiveWorld, LiveFramesBecomeTheTargetAndDropoutHolds) {
@@ -125,18 +149,7 @@ TEST(LiveWorld, SceneJsonDescribesBodies) {
 TEST(LiveWorld, LsPolicyComposesAndRepairsEveryPerformerFrame) {
   control::SimulationSpec spec = testing::WalkSpec(1);
   control::CharacterSetup& setup = spec.characters[0];
-  auto example = io::ReadBvh(testing::SourceDir() / "examples" / "hang_swing.bvh");
-  ASSERT_TRUE(example) << example.error().message();
-  control::LsPolicySpec ls;
-  ls.body = setup.body;
-  ls.skeleton = setup.motion.skeleton;
-  ls.reference = setup.motion.frame(0);
-  ls.example = example->motion;
-  ls.example.skeleton = ls.skeleton;  // the same joints; the character's bone offsets
-  ls.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
-  ls.constraints.push_back(
-      {.effector = anim::Segment::kHandLeft, .start = 0, .end = ls.example.duration()});
-  setup.ls = std::move(ls);
+  setup.ls = HangingFrom(setup);
   setup.controller = control::ControllerKind::kKinematic;
   auto live = LiveWorld::Create(std::move(spec));
   ASSERT_TRUE(live) << live.error().message();
@@ -168,20 +181,8 @@ TEST(LiveWorld, LsPolicyComposesAndRepairsEveryPerformerFrame) {
 TEST(LiveWorld, LivePerformerDrivesACharacterHangingFromAGrip) {
   control::SimulationSpec spec = testing::WalkSpec(1);
   control::CharacterSetup& setup = spec.characters[0];
-  auto example = io::ReadBvh(testing::SourceDir() / "examples" / "hang_swing.bvh");
-  ASSERT_TRUE(example) << example.error().message();
   const Vec3 bar(0, 0, 2.24);
-  control::LsPolicySpec ls;
-  ls.body = setup.body;
-  ls.skeleton = setup.motion.skeleton;
-  ls.reference = setup.motion.frame(0);
-  ls.example = example->motion;
-  ls.example.skeleton = ls.skeleton;
-  ls.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
-  ls.constraints.push_back({.effector = anim::Segment::kHandLeft,
-                            .start = 0,
-                            .end = ls.example.duration(),
-                            .target_w = bar});
+  control::LsPolicySpec ls = HangingFrom(setup, bar);
   // the scene's motion (and so the start state) is the composed and repaired walk, as
   // apps/scene_setup.cpp makes it: the character starts hanging
   auto policy = control::LsPolicy::Create(ls);
@@ -219,21 +220,9 @@ TEST(LiveWorld, LivePerformerDrivesACharacterHangingFromAGrip) {
 TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
   control::SimulationSpec spec = testing::WalkSpec(1);
   control::CharacterSetup& setup = spec.characters[0];
-  auto example = io::ReadBvh(testing::SourceDir() / "examples" / "hang_swing.bvh");
-  ASSERT_TRUE(example) << example.error().message();
   const Vec3 bar(0, 0, 2.24);
   const double let_go = 0.5;  // [s]
-  control::LsPolicySpec ls;
-  ls.body = setup.body;
-  ls.skeleton = setup.motion.skeleton;
-  ls.reference = setup.motion.frame(0);
-  ls.example = example->motion;
-  ls.example.skeleton = ls.skeleton;
-  ls.performer_constrained = std::vector<std::uint8_t>{0, 0, 0, 1, 1};
-  ls.constraints.push_back({.effector = anim::Segment::kHandLeft,
-                            .start = 0,
-                            .end = ls.example.duration(),
-                            .target_w = bar});
+  control::LsPolicySpec ls = HangingFrom(setup, bar);
   setup.ls = std::move(ls);
   setup.controller = control::ControllerKind::kKd;
   const int hand = setup.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
