@@ -7,8 +7,6 @@
 #include <cmath>
 #include <cstddef>
 #include <initializer_list>
-#include <limits>
-#include <span>
 #include <system_error>
 #include <utility>
 
@@ -20,10 +18,7 @@
 namespace tandem::io {
 namespace {
 
-using internal::Contains;
 using internal::kAnyNumber;
-using internal::Keys;
-using internal::kInf;
 using internal::kNonNegative;
 using internal::kPositive;
 using internal::kUnit;
