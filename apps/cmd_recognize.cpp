@@ -210,20 +210,17 @@ int RunEval(const RecognizeArgs& args) {
   long frames = 0;
   auto specs = io::ReadSegmentSet(args.second);
   if (!specs) return Fail(specs.error().message());
-  std::map<std::string, int> index;
-  for (std::size_t k = 0; k < model->actions.size(); ++k) index[model->actions[k].name] = k;
   std::vector<recognition::SegmentOutcome> outcomes;
   std::map<std::string, FeatureTrack> cache;  // a clip used by several segments is read once
   for (std::size_t i = 0; i < specs->size(); ++i) {
     const io::ClipSegmentSpec& spec = (*specs)[i];
     int truth = -1;
     if (spec.label != "none") {
-      auto it = index.find(spec.label);
-      if (it == index.end()) {
+      truth = recognition::FindAction(*model, spec.label);
+      if (truth < 0) {
         return Fail(fmt::format("{}: cannot evaluate: action '{}' is not in the model {}",
                                 spec.where, spec.label, args.input));
       }
-      truth = it->second;
     }
     std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, specs->size(), spec.clip.string().c_str());
     auto found = cache.find(spec.clip.string());
