@@ -8,7 +8,7 @@ RELEASE_DIR := build/release
 TEST_DIR := build/test
 FUZZ_DIR := build/fuzz
 BENCH_DIR := build/bench
-FUZZ_SECONDS ?= 45
+FUZZ_SECONDS ?= 40
 
 .PHONY: demo test bench deps build fuzz clean
 
@@ -34,12 +34,16 @@ test: deps
 	cd $(TEST_DIR) && ctest --output-on-failure -j $(JOBS)
 	$(MAKE) --no-print-directory fuzz
 
-# libFuzzer on the BVH reader for a bounded time; any crash, leak or sanitizer report fails.
+# libFuzzer for a bounded time (FUZZ_SECONDS each) on the readers of user files: BVH, recognizer
+# models (JSON) and the TOML files (scenes, ACTIONS.toml, TEST.toml, body mappings); any crash,
+# leak, sanitizer report or property violation fails.
 fuzz: deps
 	CXX=clang++ cmake -S . -B $(FUZZ_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DTANDEM_BUILD_TESTS=OFF -DTANDEM_BUILD_FUZZERS=ON
-	cmake --build $(FUZZ_DIR) -j $(JOBS) --target bvh_fuzz
+	cmake --build $(FUZZ_DIR) -j $(JOBS) --target bvh_fuzz model_fuzz toml_fuzz
 	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/bvh_fuzz $(FUZZ_SECONDS)
+	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/model_fuzz $(FUZZ_SECONDS)
+	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/toml_fuzz $(FUZZ_SECONDS)
 
 bench: deps
 	cmake -S . -B $(BENCH_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTANDEM_BUILD_TESTS=OFF \

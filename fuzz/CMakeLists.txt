@@ -21,3 +21,16 @@ add_executable(bvh_fuzz bvh_fuzz.cpp)
 target_link_libraries(bvh_fuzz PRIVATE tandem::io tandem::anim tandem::core tandem_build_flags)
 target_compile_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# model_fuzz: ModelFromJson on arbitrary bytes; a model that reads must round-trip and either be
+# refused by Recognizer::Create or give answers in range.
+add_executable(model_fuzz model_fuzz.cpp)
+target_link_libraries(model_fuzz PRIVATE tandem::recognition tandem::core tandem_build_flags)
+target_compile_options(model_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_options(model_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# toml_fuzz: the scene, ACTIONS.toml / TEST.toml and body-mapping readers on arbitrary bytes.
+add_executable(toml_fuzz toml_fuzz.cpp)
+target_link_libraries(toml_fuzz PRIVATE tandem::io tandem::core tandem_build_flags)
+target_compile_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)

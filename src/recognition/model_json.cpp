@@ -1,6 +1,7 @@
 #include "tandem/recognition/model_json.h"
 
 #include <cmath>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 
 namespace tandem::recognition {
@@ -9,6 +10,8 @@ namespace {
 constexpr const char* kFormat = "tandem-recognizer";
 // 2: options.negative_share; thresholds calibrated against negatives as the recognizer scores them
 constexpr int kVersion = 2;
+// the most frames an example clip may have: a day at 120 Hz, as the BVH reader's guard
+constexpr int kMaxFrames = 10'000'000;
 using Json = nlohmann::json;
 
 // Reads fields of one JSON object, turning every problem into an Error at a JSON path.
@@ -31,6 +34,18 @@ class Reader {
     if (!f) return f.error();
     if (!(*f)->is_number()) return Fail(Join(path, key), "must be a number");
     return (*f)->get<double>();
+  }
+  // A JSON integer in [lo, hi].
+  Result<int> Integer(const Json& value, const std::string& path, int lo, int hi) const {
+    if (!value.is_number_integer()) return Fail(path, "must be an integer");
+    // an unsigned beyond int64's range would wrap in get<int64_t>
+    const bool huge =
+        value.is_number_unsigned() && value.get<std::uint64_t>() > static_cast<std::uint64_t>(hi);
+    if (huge || value.get<std::int64_t>() < lo || value.get<std::int64_t>() > hi) {
+      return Fail(path, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                            "], found " + value.dump());
+    }
+    return static_cast<int>(value.get<std::int64_t>());
   }
   static std::string Join(const std::string& path, const std::string& key) {
     return path.empty() ? key : path + "." + key;
@@ -77,7 +92,8 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
   Json j;
   try {
     j = Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {
+    // parse_error, and out_of_range for a number no double holds ("1e400")
     return Error{"cannot read recognizer model", std::string(source),
                  std::string("not valid JSON: ") + e.what()};
   }
@@ -143,14 +159,31 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
         return r.Fail(path + ".name", "must be a non-empty string");
       }
       action.name = a["name"].get<std::string>();
-      action.source_frames = a["source_frames"].get<int>();
+      // integers are read as JSON integers in range: nlohmann's get<int> of 1e10 or of 300 as
+      // a mask would be undefined behaviour or a silent wrap
+      auto source_frames = r.Integer(a["source_frames"], path + ".source_frames", 1, kMaxFrames);
+      if (!source_frames) return source_frames.error();
+      action.source_frames = *source_frames;
       action.start_time = a["start_time"].get<double>();
       action.frame_rate = a["frame_rate"].get<double>();
-      if (!(action.frame_rate > 0) || !std::isfinite(action.start_time)) {
+      if (!(action.frame_rate > 0) || !std::isfinite(action.frame_rate) ||
+          !std::isfinite(action.start_time)) {
         return r.Fail(path + ".frame_rate", "must be > 0 (and start_time finite)");
       }
-      action.frames = a["frames"].get<std::vector<int>>();
-      action.free = a["free"].get<std::vector<EffectorMask>>();
+      if (!a["frames"].is_array()) return r.Fail(path + ".frames", "must be an array");
+      for (std::size_t i = 0; i < a["frames"].size(); ++i) {
+        auto f = r.Integer(a["frames"][i], path + ".frames[" + std::to_string(i) + "]", 0,
+                           action.source_frames - 1);
+        if (!f) return f.error();
+        action.frames.push_back(*f);
+      }
+      if (!a["free"].is_array()) return r.Fail(path + ".free", "must be an array");
+      for (std::size_t i = 0; i < a["free"].size(); ++i) {
+        auto m =
+            r.Integer(a["free"][i], path + ".free[" + std::to_string(i) + "]", 0, kAllEffectors);
+        if (!m) return m.error();
+        action.free.push_back(static_cast<EffectorMask>(*m));
+      }
       if (!a["threshold"].is_array() || a["threshold"].size() != kNumMasks) {
         return r.Fail(path + ".threshold",
                       "must be an array of " + std::to_string(kNumMasks) + " numbers");
@@ -169,9 +202,12 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
                                            " numbers per frame (" +
                                            std::to_string(action.frames.size()) + " frames)");
     }
+    if (FindAction(model, action.name) >= 0) {
+      return r.Fail(path + ".name", "\"" + action.name + "\" names two actions");
+    }
     model.actions.push_back(std::move(action));
   }
-  // the remaining consistency checks (thresholds, frame indices) are Recognizer::Create's
+  // the remaining consistency checks (thresholds, finite examples) are Recognizer::Create's
   return model;
 }
 

@@ -200,7 +200,8 @@ double Percentile(std::vector<double> values, double p) {
 bool RecognizerOptions::Validate() const {
   return variance_share > 0 && variance_share <= 1 && alpha > 0 && alpha <= 1 &&
          threshold_margin > 0 && tolerance > 0 && distinct_share >= 0 && distinct_share < 1 &&
-         rest_share > 0 && negative_share > 0 && negative_share <= 1;
+         rest_share > 0 && negative_share > 0 && negative_share <= 1 && hold >= 0 &&
+         std::isfinite(hold);
 }
 
 Result<RecognizerModel> TrainRecognizer(std::span<const ActionExample> examples,

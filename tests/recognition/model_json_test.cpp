@@ -91,6 +91,37 @@ TEST(ModelJsonTest, ErrorsNameTheField) {
   j = good;
   j["actions"] = nlohmann::json::array();
   expect(j, "actions");
+  // what the fuzzer (fuzz/model_fuzz.cpp) found: numbers that nlohmann's conversions would make
+  // undefined behaviour or wrap silently, and a number no double holds
+  j = good;
+  j["actions"][0]["free"][1] = 168353;
+  expect(j, "actions[0].free[1]");
+  j = good;
+  j["actions"][0]["free"][0] = 7.5;
+  expect(j, "actions[0].free[0]");
+  j = good;
+  j["actions"][0]["source_frames"] = 1e10;
+  expect(j, "actions[0].source_frames");
+  j = good;
+  j["actions"][0]["frames"][2] = 5;  // source_frames is 5
+  expect(j, "actions[0].frames[2]");
+  j = good;
+  j["actions"][0]["frames"][0] = -1;
+  expect(j, "actions[0].frames[0]");
+  j = good;
+  j["options"]["hold"] = -0.1;
+  expect(j, "options");
+  j = good;
+  j["actions"].push_back(j["actions"][0]);
+  expect(j, "actions[1].name");
+  {
+    std::string text = ModelToJson(SmallModel());
+    text.replace(text.find("1.25"), 4, "1e400");  // start_time
+    auto huge = ModelFromJson(text, "m.json");
+    ASSERT_FALSE(huge.ok());
+    EXPECT_EQ(huge.error().where, "m.json");
+    EXPECT_NE(huge.error().why.find("not valid JSON"), std::string::npos) << huge.error().why;
+  }
   auto junk = ModelFromJson("[1, 2", "m.json");
   ASSERT_FALSE(junk.ok());
   EXPECT_EQ(junk.error().where, "m.json");
