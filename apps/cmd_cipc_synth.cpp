@@ -7,8 +7,10 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -51,7 +53,8 @@ Result<ModelFile> ReadModelFile(const std::string& path) {
   if (j.is_discarded() || !j.is_object()) {
     return ModelError(path, "(file)", "not a JSON object");
   }
-  if (j.value("format", std::string()) != "tandem-cipc-model") {
+  // not json::value("format", ...), which throws (uncaught here) when "format" is not a string
+  if (!j.contains("format") || j["format"] != "tandem-cipc-model") {
     return ModelError(path, "format",
                       "is not \"tandem-cipc-model\" (written by tandem cipc analyze?)");
   }
@@ -74,7 +77,11 @@ Result<ModelFile> ReadModelFile(const std::string& path) {
     where = "frame_rate_hz";
     m.reference.frame_rate = j.at("frame_rate_hz").get<double>();
     where = "num_frames";
-    const int n = j.at("num_frames").get<int>();
+    // an integer first: get<int> of 1e10 is undefined behaviour
+    const json& frames = j.at("num_frames");
+    const bool integer = frames.is_number_integer() && frames.get<std::int64_t>() >= 2 &&
+                         frames.get<std::int64_t>() <= std::numeric_limits<int>::max();
+    const int n = integer ? frames.get<int>() : 0;
     if (!(m.reference.frame_rate > 0) || n < 2) {
       return ModelError(path, "frame_rate_hz / num_frames", "must be > 0 and >= 2");
     }

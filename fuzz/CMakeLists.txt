@@ -34,3 +34,14 @@ add_executable(toml_fuzz toml_fuzz.cpp)
 target_link_libraries(toml_fuzz PRIVATE tandem::io tandem::core tandem_build_flags)
 target_compile_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# protocol_fuzz: the live server's message readers (pose frames binary and JSON, hellos, control
+# commands) on arbitrary bytes. protocol.cpp is pure (core, fmt and nlohmann only) and is compiled
+# in directly: linking tandem::server would pull MuJoCo and Beast into the fuzz build.
+if(TANDEM_BUILD_SERVER)
+  add_executable(protocol_fuzz protocol_fuzz.cpp ${PROJECT_SOURCE_DIR}/src/server/protocol.cpp)
+  target_link_libraries(protocol_fuzz PRIVATE tandem::core fmt::fmt nlohmann_json::nlohmann_json
+                        tandem_build_flags)
+  target_compile_options(protocol_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(protocol_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()

@@ -2,14 +2,14 @@
 # Runs one fuzzer for a bounded time: bash fuzz/run.sh BINARY SECONDS
 #
 # The binary's name says what it reads and so which seeds it starts from:
-#   bvh_fuzz    fuzz/seeds/*.bvh (hand-written) plus, from the shared capture folder (never
-#               copied into the repository), the first ~8 KB of every file cut at a line end and
-#               the small files whole; dictionary fuzz/bvh.dict
-#   model_fuzz  fuzz/seeds/*.json and the recognizer models in examples/
-#   toml_fuzz   fuzz/seeds/*.toml and every TOML file in examples/ (scenes, ACTIONS.toml,
-#               TEST.toml, body mappings); dictionary fuzz/toml.dict
-# New
-# inputs go to a work corpus beside the binary (in the build tree), kept between runs. Exits
+#   bvh_fuzz       fuzz/seeds/bvh/* (hand-written) plus, from the shared capture folder (never
+#                  copied into the repository), the first ~8 KB of every file cut at a line end
+#                  and the small files whole; dictionary fuzz/bvh.dict
+#   model_fuzz     fuzz/seeds/model/* and the recognizer models in examples/
+#   toml_fuzz      fuzz/seeds/toml/* and every TOML file in examples/ (scenes, ACTIONS.toml,
+#                  TEST.toml, body mappings); dictionary fuzz/toml.dict
+#   protocol_fuzz  fuzz/seeds/protocol/*: a binary pose frame, JSON frames, hellos, commands
+# New inputs go to a work corpus beside the binary (in the build tree), kept between runs. Exits
 # non-zero on any crash, hang, leak, sanitizer report or property violation, and says where the
 # reproducer is (TANDEM_FUZZ_ARTIFACTS, default /tmp/fuzz-crashes/).
 set -euo pipefail
@@ -42,7 +42,7 @@ trap 'rm -rf "$seeds" "$log"' EXIT
 dict=()
 case "$kind" in
   bvh)
-    cp "$here"/seeds/*.bvh "$seeds"/
+    cp "$here"/seeds/bvh/* "$seeds"/
     dict=(-dict="$here/bvh.dict")
     for f in "$mocap"/*.bvh; do
       name=$(basename "$f" .bvh)
@@ -68,19 +68,23 @@ case "$kind" in
     done
     ;;
   model)
-    cp "$here"/seeds/*.json "$seeds"/
+    cp "$here"/seeds/model/* "$seeds"/
     max_len=65536  # a small trained model is ~40 KB
     for f in "$repo"/examples/*.json; do cp "$f" "$seeds/$(basename "$f")"; done
     ;;
   toml)
-    cp "$here"/seeds/*.toml "$seeds"/
+    cp "$here"/seeds/toml/* "$seeds"/
     dict=(-dict="$here/toml.dict")
     find "$repo/examples" -name '*.toml' | while read -r f; do
       cp "$f" "$seeds/$(basename "$(dirname "$f")")_$(basename "$f")"
     done
     ;;
+  protocol)
+    cp "$here"/seeds/protocol/* "$seeds"/
+    ;;
   *)
-    echo "fuzz: no seeds for $binary (expected bvh_fuzz, model_fuzz or toml_fuzz)" >&2
+    echo "fuzz: no seeds for $binary (expected bvh_fuzz, model_fuzz, toml_fuzz or" \
+         "protocol_fuzz)" >&2
     exit 2
     ;;
 esac

@@ -97,7 +97,8 @@ Result<RecognizerModel> ModelFromJson(std::string_view text, std::string_view so
     return Error{"cannot read recognizer model", std::string(source),
                  std::string("not valid JSON: ") + e.what()};
   }
-  if (!j.is_object() || j.value("format", std::string()) != kFormat) {
+  // not json::value("format", ...), which throws when "format" is not a string
+  if (!j.is_object() || !j.contains("format") || j["format"] != kFormat) {
     return r.Fail("format", std::string("must be \"") + kFormat + "\" (not a recognizer model)");
   }
   if (!j.contains("version") || j["version"] != kVersion) {

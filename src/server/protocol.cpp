@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 namespace tandem::server {
@@ -55,12 +56,37 @@ Result<json> ParseJson(std::string_view text, std::string_view what) {
   }
 }
 
+// The message's "type", or "" when it has none or it is not a string: json::value would throw
+// for {"type": 1}, and nothing above the protocol catches (one such message took the server down).
+std::string TypeOf(const json& j) {
+  const auto it = j.find("type");
+  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
 // reads an optional field of type T; an error names the field
 template <typename T>
 Result<std::optional<T>> Field(const json& j, const char* name, std::string_view what) {
   const auto it = j.find(name);
   if (it == j.end()) return std::optional<T>{};
   try {
+    if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+      // nlohmann's get<int> of 1e20 is undefined behaviour and of -1 into uint32 a silent wrap:
+      // integers must be JSON integers in T's range
+      const bool in_range =
+          it->is_number_unsigned()
+              ? it->template get<std::uint64_t>() <=
+                    static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+              : it->is_number_integer() &&
+                    it->template get<std::int64_t>() >=
+                        static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                    it->template get<std::int64_t>() <=
+                        static_cast<std::int64_t>(std::numeric_limits<T>::max());
+      if (!in_range) {
+        return Error{std::string(what), name,
+                     fmt::format("not an integer in [{}, {}] ({})", std::numeric_limits<T>::min(),
+                                 std::numeric_limits<T>::max(), it->dump())};
+      }
+    }
     T v = it->template get<T>();
     if constexpr (std::is_floating_point_v<T>) {
       if (!std::isfinite(v)) return Error{std::string(what), name, "not a finite number"};
@@ -141,7 +167,7 @@ Result<PoseFrame> DecodePoseFrame(std::span<const std::byte> bytes, int expected
 Result<PoseFrame> ParsePoseJson(std::string_view text, int expected_joints) {
   auto j = ParseJson(text, "bad pose frame");
   if (!j) return j.error();
-  if (j->value("type", "") != "pose") {
+  if (TypeOf(*j) != "pose") {
     return FrameError("type", "a performer sends {\"type\":\"pose\",...} or binary frames");
   }
   PoseFrame f;
@@ -203,7 +229,7 @@ Result<Hello> ParseHello(std::string_view text, Role role) {
   constexpr std::string_view what = "bad hello";
   auto j = ParseJson(text, what);
   if (!j) return j.error();
-  if (j->value("type", "") != "hello") {
+  if (TypeOf(*j) != "hello") {
     return Error{std::string(what), "type", "the first message must be {\"type\":\"hello\",...}"};
   }
   Hello h;

@@ -227,6 +227,12 @@ TEST_F(CipcSynthCliTest, BadModelFiles) {
   ExpectOneLineError(
       synth(EditedModel("format.json", [](nlohmann::json& j) { j["format"] = "other"; })),
       "format.json: format:");
+  // not a string, and a count no int holds: once an uncaught exception and undefined behaviour
+  ExpectOneLineError(synth(EditedModel("format3.json", [](nlohmann::json& j) { j["format"] = 3; })),
+                     "format3.json: format:");
+  ExpectOneLineError(
+      synth(EditedModel("frames.json", [](nlohmann::json& j) { j["num_frames"] = 1e10; })),
+      "frames.json: frame_rate_hz / num_frames:");
   ExpectOneLineError(
       synth(EditedModel("nokeys.json",
                         [](nlohmann::json& j) {

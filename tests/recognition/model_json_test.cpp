@@ -94,6 +94,9 @@ TEST(ModelJsonTest, ErrorsNameTheField) {
   // what the fuzzer (fuzz/model_fuzz.cpp) found: numbers that nlohmann's conversions would make
   // undefined behaviour or wrap silently, and a number no double holds
   j = good;
+  j["format"] = 3;  // json::value("format", "") would throw
+  expect(j, "format");
+  j = good;
   j["actions"][0]["free"][1] = 168353;
   expect(j, "actions[0].free[1]");
   j = good;

@@ -117,6 +117,30 @@ TEST(Hello, VersionAndCharacterAreChecked) {
   EXPECT_TRUE(ParseHello(R"({"type":"hello","protocol":1})", Role::kControl));
 }
 
+// What the fuzzer (fuzz/protocol_fuzz.cpp) found: a "type" that is not a string threw out of the
+// readers (nothing above them catches, so one message took the server down), and integers were
+// converted by nlohmann's get<int> / get<uint32_t>, undefined for 1e20 and a wrap for -1.
+TEST(Messages, FieldsOfTheWrongKindAreRefusedNotThrown) {
+  auto type = ParsePoseJson(R"({"type":0.5,"root":[0,0,1],"rotations":[[1,0,0,0]]})", 1);
+  ASSERT_FALSE(type);
+  EXPECT_EQ(type.error().where, "type");
+  EXPECT_FALSE(ParseHello(R"({"type":1,"protocol":1})", Role::kView));
+  EXPECT_FALSE(ParseCommand(R"({"type":["throw"],"character":"a"})"));
+  for (const char* seq : {"1e20", "-1", "4294967296", "2.5"}) {
+    auto bad = ParsePoseJson(
+        std::string(R"({"type":"pose","root":[0,0,1],"rotations":[[1,0,0,0]],"seq":)") + seq + "}",
+        1);
+    ASSERT_FALSE(bad) << seq;
+    EXPECT_EQ(bad.error().where, "seq") << seq;
+  }
+  EXPECT_TRUE(ParsePoseJson(R"({"type":"pose","root":[0,0,1],"rotations":[[1,0,0,0]],)"
+                            R"("seq":4294967295})",
+                            1));
+  auto protocol = ParseHello(R"({"type":"hello","protocol":1e20})", Role::kView);
+  ASSERT_FALSE(protocol);
+  EXPECT_EQ(protocol.error().where, "protocol");
+}
+
 TEST(Roles, FromPaths) {
   EXPECT_EQ(RoleFromPath("/perform"), Role::kPerform);
   EXPECT_EQ(RoleFromPath("/view?x=1"), Role::kView);
