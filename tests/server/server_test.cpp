@@ -300,6 +300,13 @@ TEST_F(ServerTest, EachFaultClosesOnlyItsConnection) {
               "no character \"ghost\"");
   ExpectFault("/control", kControlHello, R"({"type":"push","character":"actor","body":"tail"})",
               false, "not a body");
+  // a "type" that is not a string threw out of the readers and ended the network thread, and
+  // with it the process (found by fuzz/protocol_fuzz.cpp)
+  ExpectFault("/perform", kPerformHello, R"({"type":0.5,"root":[0,0,1]})", false,
+              "type: bad pose frame");
+  ExpectFault("/view", "", R"({"type":1,"protocol":1})", false, "type: bad hello");
+  ExpectFault("/perform", kPerformHello, R"({"type":"pose","seq":-1,"root":[0,0,1]})", false,
+              "seq: bad pose frame");
 
   // over the size limit: Beast refuses it while reading; the server logs it and closes
   {
@@ -320,7 +327,7 @@ TEST_F(ServerTest, EachFaultClosesOnlyItsConnection) {
   ASSERT_FALSE(later.is_null());
   EXPECT_GT(later["time"].get<double>(), t0);
   EXPECT_EQ(server_->stats().viewers, 1);
-  EXPECT_GE(server_->stats().faults, 11);
+  EXPECT_GE(server_->stats().faults, 14);
 }
 
 TEST_F(ServerTest, IdleAndHalfOpenConnectionsAreDropped) {
