@@ -16,6 +16,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -44,6 +45,14 @@ struct PerformArgs {
   double duration = 0;  // [s] stop after this much streaming, 0: the clip (or forever with --loop)
   bool json = false;
 };
+
+// A string field of a server message, or `fallback`. Not json::value, which throws when the
+// field is of another type: the address may be any server, and tandem perform must not crash.
+std::string StringOr(const json& message, const char* key, const std::string& fallback) {
+  if (!message.is_object()) return fallback;
+  const auto it = message.find(key);
+  return it != message.end() && it->is_string() ? it->get<std::string>() : fallback;
+}
 
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
@@ -103,14 +112,20 @@ int Perform(const PerformArgs& args) {
   if (ec) return Fail(fmt::format("{}: no welcome: {}", args.server, ec.message()));
   beast::get_lowest_layer(ws).expires_never();
   const json welcome = json::parse(beast::buffers_to_string(buffer.data()), nullptr, false);
-  if (welcome.is_discarded() || welcome.value("type", "") != "welcome") {
-    const std::string why = welcome.is_discarded() ? "not JSON" : welcome.value("why", "refused");
+  if (welcome.is_discarded() || StringOr(welcome, "type", "") != "welcome") {
+    const std::string why =
+        welcome.is_discarded() ? "not JSON" : StringOr(welcome, "why", "refused");
     return Fail(fmt::format("{}: the server refused: {}", args.server, why));
   }
   buffer.consume(buffer.size());
   // the server's joints by name, from the clip
   std::vector<int> joint_of;
-  for (const auto& name : welcome["joint_names"]) {
+  const auto names = welcome.find("joint_names");
+  if (names == welcome.end() || !names->is_array() ||
+      !std::all_of(names->begin(), names->end(), [](const json& n) { return n.is_string(); })) {
+    return Fail(fmt::format("{}: the welcome has no list of joint names", args.server));
+  }
+  for (const auto& name : *names) {
     const int j = motion.skeleton.FindJoint(name.get<std::string>());
     if (j < 0) {
       return Fail(fmt::format("{}: the clip has no joint \"{}\" that {} needs", args.clip,
@@ -178,15 +193,19 @@ int Perform(const PerformArgs& args) {
       }
       const json msg = json::parse(beast::buffers_to_string(buffer.data()), nullptr, false);
       buffer.consume(buffer.size());
-      if (!msg.is_discarded() && msg.value("type", "") == "ack") {
-        const auto it = sent_at.find(msg.value("seq", 0u));
+      const std::string type = msg.is_discarded() ? "" : StringOr(msg, "type", "");
+      if (type == "ack") {
+        const auto seq_it = msg.find("seq");
+        const bool has_seq = seq_it != msg.end() && seq_it->is_number_unsigned() &&
+                             seq_it->get<std::uint64_t>() <= UINT32_MAX;
+        const auto it = has_seq ? sent_at.find(seq_it->get<std::uint32_t>()) : sent_at.end();
         if (it != sent_at.end()) {
           round_trips.push_back(
               std::chrono::duration<double, std::milli>(Clock::now() - it->second).count());
           sent_at.erase(sent_at.begin(), std::next(it));
         }
-      } else if (!msg.is_discarded() && msg.value("type", "") == "error") {
-        std::fprintf(stderr, "tandem perform: server: %s\n", msg.value("why", "").c_str());
+      } else if (type == "error") {
+        std::fprintf(stderr, "tandem perform: server: %s\n", StringOr(msg, "why", "").c_str());
       }
       read_next();
     });

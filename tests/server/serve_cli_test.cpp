@@ -199,3 +199,53 @@ TEST(ServeCli, CipcSceneSteersThePair) {
 }
 
 }  // namespace
+
+// `tandem perform` streams a capture to `tandem serve` as a live performer: the report counts
+// the frames sent and the acks that came back; a character the scene lacks and a port nobody
+// listens on are one line each.
+TEST(PerformCli, StreamsACaptureToServeAndReportsRoundTrips) {
+  Child server = Spawn({TANDEM_CLI_PATH, "serve", Scene(), "--port", "0", "--quiet"});
+  ASSERT_GT(server.pid, 0);
+  const std::string out = ReadUntil(server.out, "\n", 60);
+  const std::string prefix = "listening on http://127.0.0.1:";
+  const auto at = out.find(prefix);
+  ASSERT_NE(at, std::string::npos) << out << ReadUntil(server.err, "\n", 1);
+  const std::string address =
+      "ws://127.0.0.1:" + std::to_string(std::atoi(out.c_str() + at + prefix.size())) + "/perform";
+  const std::string clip = (tandem::testing::SourceDir() / "examples" / "walk_wave.bvh").string();
+
+  Child perform = Spawn({TANDEM_CLI_PATH, "perform", clip, "--server", address, "--character",
+                         "actor", "--duration", "1", "--json"});
+  const std::string report_text = ReadUntil(perform.out, "}", 60);
+  ASSERT_EQ(WaitExit(perform.pid, 60), 0) << report_text << ReadUntil(perform.err, "\n", 1);
+  const nlohmann::json report = nlohmann::json::parse(report_text);
+  // walk_wave.bvh is 30 Hz: about 30 frames in 1 s, each acknowledged once a step used it
+  EXPECT_GE(report["frames_sent"].get<int>(), 25) << report.dump();
+  EXPECT_GE(report["acks"].get<int>(), 10) << report.dump();
+  EXPECT_GT(report["round_trip_ms_p50"].get<double>(), 0) << report.dump();
+  EXPECT_LT(report["round_trip_ms_p50"].get<double>(), 500) << report.dump();
+  close(perform.out);
+  close(perform.err);
+
+  Child stranger = Spawn({TANDEM_CLI_PATH, "perform", clip, "--server", address, "--character",
+                          "nobody", "--duration", "1"});
+  const std::string refused = ReadUntil(stranger.err, "\n", 30);
+  EXPECT_EQ(WaitExit(stranger.pid, 30), 1);
+  EXPECT_NE(refused.find("refused"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("nobody"), std::string::npos) << refused;
+  close(stranger.out);
+  close(stranger.err);
+
+  kill(server.pid, SIGTERM);
+  EXPECT_EQ(WaitExit(server.pid, 10), 0);
+  close(server.out);
+  close(server.err);
+
+  Child nobody_home = Spawn({TANDEM_CLI_PATH, "perform", clip, "--server", address, "--character",
+                             "actor", "--duration", "1"});
+  const std::string unreachable = ReadUntil(nobody_home.err, "\n", 30);
+  EXPECT_EQ(WaitExit(nobody_home.pid, 30), 1);
+  EXPECT_NE(unreachable.find("cannot connect"), std::string::npos) << unreachable;
+  close(nobody_home.out);
+  close(nobody_home.err);
+}
