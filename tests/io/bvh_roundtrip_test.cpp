@@ -54,7 +54,8 @@ TEST(BvhRoundTripTest, RandomRotationsInEveryChannelOrder) {
   };
   anim::Skeleton s;
   for (std::size_t k = 0; k < orders.size(); ++k) {
-    s.names.push_back("j" + std::to_string(k));
+    // not "j" + ...: GCC 12's -Wrestrict misfires on it (PR 105329)
+    s.names.push_back(std::string("j").append(std::to_string(k)));
     s.parents.push_back(static_cast<int>(k) - 1);
     s.rest_offsets.push_back(Vec3(0.1, 0.2, 0.3) * k);
     std::vector<Channel> ch = orders[k];

@@ -41,9 +41,10 @@ anim::Motion AuthoredMotion() {
   anim::Skeleton sk;
   const std::vector<Channel> rotation_channels = {Channel::kZrotation, Channel::kXrotation,
                                                   Channel::kYrotation};
-  std::vector<Channel> all_channels = {Channel::kXposition, Channel::kYposition,
-                                       Channel::kZposition};
-  all_channels.insert(all_channels.end(), rotation_channels.begin(), rotation_channels.end());
+  // spelled out rather than inserted: GCC 12's -Warray-bounds misfires on the insert (PR 107852)
+  const std::vector<Channel> all_channels = {Channel::kXposition, Channel::kYposition,
+                                             Channel::kZposition, Channel::kZrotation,
+                                             Channel::kXrotation, Channel::kYrotation};
   auto add = [&](std::string name, int parent, Vec3 offset, bool positions,
                  std::optional<Vec3> end_site) {
     sk.names.push_back(std::move(name));

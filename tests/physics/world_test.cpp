@@ -334,7 +334,9 @@ TEST(WorldTest, ThirtyTwoCharactersBuildAndStep) {
   WorldSpec spec;
   const KinematicState s = SampleKinematicState(cap.body, cap.motion, 0.5);
   for (int i = 0; i < 32; ++i) {
-    spec.characters.push_back(CharacterSpec{.name = "c" + std::to_string(i), .body = cap.body});
+    // not "c" + ...: GCC 12's -Wrestrict misfires on it (PR 105329)
+    spec.characters.push_back(
+        CharacterSpec{.name = std::string("c").append(std::to_string(i)), .body = cap.body});
   }
   auto world = World::Create(spec);
   ASSERT_TRUE(world.ok()) << world.error().message();
