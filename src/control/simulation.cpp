@@ -137,6 +137,7 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
       sim.controllers_.back().emplace(setup.body, kd);
     }
     sim.last_touch_.emplace_back(setup.body.num_bodies(), -std::numeric_limits<double>::infinity());
+    sim.last_support_.push_back(sim.last_touch_.back());
     // start on the motion, moving as it moves
     sim.targets_[c] = physics::SampleKinematicState(setup.body, setup.motion, sim.MotionTime(c, 0));
     sim.world_.SetKinematicTarget(c, sim.targets_[c]);
@@ -243,6 +244,33 @@ void Simulation::SetExternalTarget(int c, const physics::KinematicState& target)
 
 void Simulation::ClearExternalTarget(int c) { external_[c].reset(); }
 
+void Simulation::SetMotionFrame(int c, int frame, const anim::Pose& pose) {
+  anim::Motion& motion = spec_.characters[c].motion;
+  TANDEM_ASSERT(frame >= 0 && frame < motion.num_frames && pose.num_joints() == motion.num_joints(),
+                "a frame of the character's motion");
+  const int nj = motion.num_joints();
+  std::copy(pose.translations.begin(), pose.translations.end(),
+            motion.translations.begin() + static_cast<std::ptrdiff_t>(frame) * nj);
+  std::copy(pose.rotations.begin(), pose.rotations.end(),
+            motion.rotations.begin() + static_cast<std::ptrdiff_t>(frame) * nj);
+  // the track caches the bodies of the frames around the motion time: samples them anew
+  tracks_[c] = physics::KinematicTrack{};
+}
+
+bool Simulation::touching_support(int c, int b) const {
+  return world_.time() - last_support_[c][b] <= kContactGap;
+}
+
+void TouchingEffectors(const Simulation& sim, int c, std::span<const anim::Segment> effectors,
+                       std::vector<std::uint8_t>& out) {
+  const anim::BodyModel& body = sim.spec().characters[c].body;
+  out.resize(effectors.size());
+  for (std::size_t e = 0; e < effectors.size(); ++e) {
+    const int b = body.segment_to_body[static_cast<int>(effectors[e])];
+    out[e] = b >= 0 && sim.touching_support(c, b);
+  }
+}
+
 void Simulation::SetKdParams(int c, KdParams params) {
   CharacterSetup& setup = spec_.characters[c];
   params.timestep = spec_.timestep;
@@ -301,6 +329,12 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
       if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
       touching[self.body] = true;
       with[self.body] = other;
+      // a support as the KD rule counts one (kd_controller.cpp): the ground or a fixed object
+      if (other.kind == physics::ContactSide::Kind::kGround ||
+          (other.kind == physics::ContactSide::Kind::kObject &&
+           !spec_.objects[other.index].dynamic)) {
+        last_support_[c][self.body] = world_.time();
+      }
     }
   }
   const auto name = [&](const physics::ContactSide& other) -> std::string {

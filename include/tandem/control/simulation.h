@@ -46,8 +46,10 @@ struct CharacterSetup {
   ControllerKind controller = ControllerKind::kKd;
   KdParams kd;
   double joint_damping = 1.0;  // [N m s/rad] passive damping in the model
-  // an LS policy: `motion` is then already the composed and repaired motion; a live server
-  // runs the policy on each performer frame (server/live_world.h)
+  // an LS policy: `motion` is then already the composed and repaired motion (`tandem run`
+  // composes the frames of a dynamic character again as the simulation reaches them, with its
+  // contacts: control/ls_stream.h); a live server runs the policy on each performer frame
+  // (server/live_world.h)
   std::optional<LsPolicySpec> ls;
   std::vector<GripSetup> grips;  // a dynamic character hanging from a bar (kd or ragdoll)
 };
@@ -128,6 +130,20 @@ class Simulation {
   // ballistic throw that leads the body's current motion.
   void Throw(int object, int character, int body, const Vec3& from, double speed);
 
+  // Replaces frame `frame` of the character's motion (CharacterSetup::motion, the same skeleton):
+  // a motion composed as the simulation runs (control/ls_stream.h). The target is interpolated
+  // between the frames around the motion time, with velocities from their neighbours, so a frame
+  // should be written before the motion time comes within two frames of it; one written later
+  // changes the target under the controller at once.
+  void SetMotionFrame(int character, int frame, const anim::Pose& pose);
+
+  // Whether body `body` of `character` touches a support: the ground or a fixed object (a bar,
+  // a box to stand on; what the KD rule counts as one), at the last step or less than 0.1 s
+  // before. The solver's contacts of a resting foot come and go every few milliseconds; within
+  // the same gap a touch is one contact_begin event. A thrown ball or another character is not
+  // a support.
+  bool touching_support(int character, int body) const;
+
   const CharacterMetrics& metrics(int character) const { return metrics_[character]; }
   // The state read after the last step and the target it was driven toward.
   const physics::CharacterState& state(int character) const { return states_[character]; }
@@ -158,11 +174,19 @@ class Simulation {
   // begins when a body touches after 0.1 s without touching, so the solver's on-off
   // flicker of a resting contact is one event
   std::vector<std::vector<double>> last_touch_;
+  std::vector<std::vector<double>> last_support_;  // the same, of touching a support
   std::vector<bool> fallen_;
   std::vector<bool> aimed_done_;
   std::vector<int> first_grip_;  // (ncharacters) the world's index of each character's first grip
   std::vector<SimulationEvent> events_;
 };
+
+// Per effector (a segment; one without a body is never touching), whether character c of `sim`
+// touches a support with that effector's body (Simulation::touching_support): what the LS policy
+// takes as the character's contacts (LsPolicy::Apply's `character_touching`). `out` is resized to
+// (neffectors), 1 = touching.
+void TouchingEffectors(const Simulation& sim, int character,
+                       std::span<const anim::Segment> effectors, std::vector<std::uint8_t>& out);
 
 // The character's LS policy (setup.ls, which must be set), its grips added as holds
 // (LsPolicySpec::holds, on scene time): while no grip of a body holds, the LS constraints on that
