@@ -51,7 +51,7 @@ Result<LsPolicy> LsPolicy::Create(LsPolicySpec spec) {
     return Error{std::string(kWhat), "performer_constrained", "one state per effector"};
   }
   if (!spec.ik.Validate() || !spec.contacts.Validate() || !(spec.halflife >= 0) ||
-      !(spec.jump_halflife >= 0)) {
+      !(spec.jump_halflife >= 0) || !(spec.touch_halflife >= 0)) {
     return Error{std::string(kWhat), "options", "invalid IK, contact or halflife settings"};
   }
   for (const LsConstraint& c : spec.constraints) {
@@ -123,6 +123,9 @@ void LsPolicy::Reset() {
   contact_.assign(ne, 0);
   previous_w_.assign(ne, Vec3::Zero());
   x_.assign(spec_.skeleton.num_joints(), 0.0);
+  root_example_ = 1;
+  root_offset_ = Vec3::Zero();
+  root_on_touch_ = false;
   last_ = LsFrame{};
   blending_ = false;
 }
@@ -190,17 +193,21 @@ double LsPolicy::ExampleTime(double t) const {
   return std::clamp(t, 0.0, d);
 }
 
-anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt) {
+anim::Pose LsPolicy::Apply(const anim::Pose& q_rt, double t, double dt,
+                           std::span<const std::uint8_t> character_touching) {
   // the example's own clock: its time is the scene's
-  return ApplyAtExampleTime(q_rt, t, t, dt);
+  return ApplyAtExampleTime(q_rt, t, t, dt, character_touching);
 }
 
 anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_time,
-                                        double scene_time, double dt) {
+                                        double scene_time, double dt,
+                                        std::span<const std::uint8_t> character_touching) {
   const anim::Skeleton& sk = spec_.skeleton;
   const anim::BodyModel& body = spec_.body;
   TANDEM_ASSERT(q_rt.num_joints() == sk.num_joints(), "q_rt is a pose of the character");
   const std::size_t ne = spec_.effectors.size();
+  TANDEM_ASSERT(character_touching.empty() || character_touching.size() == ne,
+                "one touching state per effector");
   LsFrame& f = last_;
   const bool first = !started_;
   const double previous_time = f.example_time;
@@ -235,21 +242,77 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
   }
   f.character.assign(ne, 0);
   for (std::size_t i : active_) f.character[EffectorIndex(spec_.constraints[i].effector)] = 1;
+  // and what the simulated character touches (paper 1, section 3: x compares "the constraint
+  // state of the end-effectors on the user against those on the virtual character"): a foot
+  // that has landed is constrained for the character, so where the performer stands too, x
+  // goes to 0 and the leg follows the performer instead of an example that no longer holds
+  // (a hang after letting go). It gives no repair target: where it touches, it already is
+  held_ = f.character;
+  f.touching.assign(ne, 0);
+  bool touches = false;
+  for (std::size_t e = 0; e < character_touching.size(); ++e) {
+    f.touching[e] = character_touching[e] != 0;
+    f.character[e] = f.character[e] || f.touching[e];
+    touches = touches || (f.touching[e] && !held_[e]);
+  }
 
-  // 3. x, smoothed (the first frame starts at its target: nothing to pop from)
+  // 3. x, smoothed (the first frame starts at its target: nothing to pop from), and the weight
+  // of the example's root translation: 1 (root_from_example), but 0 while the character touches
+  // something with an effector the performer has constrained too. The character then stands on
+  // what the performer stands on, and its legs, literal there (x = 0), put its root where the
+  // performer's legs put the performer's: the example's root (a body hanging at a bar) on top
+  // of the performer's standing legs would hold the landed feet in the air.
   const std::vector<double> target = LsWeights(sk, joints_, f.performer, f.character);
+  double root_target = spec_.root_from_example ? 1.0 : 0.0;
+  for (std::size_t e = 0; e < ne; ++e) {
+    if (f.touching[e] && f.performer[e]) root_target = 0.0;
+  }
+  const bool lands = spec_.root_from_example && root_target == 0.0 && !root_on_touch_;
+  root_on_touch_ = spec_.root_from_example && root_target == 0.0;
+  const double previous_root_example = root_example_;
   if (!started_) {
     x_ = target;
-  } else {
+    root_example_ = root_target;
+  } else if (!touches) {
     SmoothLsWeights(x_, target, dt, spec_.halflife);
+    SmoothLsWeights(std::span(&root_example_, 1), std::span(&root_target, 1), dt, spec_.halflife);
+  } else {
+    // where a touch moves the target (it differs from the example's constraints' alone), x
+    // moves there with touch_halflife: the simulated body that lands on the weights of an
+    // example in the air is caught only by a target that comes down with it. Measured on
+    // examples/hang_letgo.toml: with the 0.15 s halflife the feet's servos (y up to 0.9 at the
+    // touch) pull them back toward the hanging legs' target, the body bounces and falls over
+    const std::vector<double> untouched = LsWeights(sk, joints_, f.performer, held_);
+    for (std::size_t j = 0; j < x_.size(); ++j) {
+      const double halflife = target[j] != untouched[j] ? spec_.touch_halflife : spec_.halflife;
+      SmoothLsWeights(std::span(&x_[j], 1), std::span(&target[j], 1), dt, halflife);
+    }
+    const double halflife =
+        root_target == 0.0 && spec_.root_from_example ? spec_.touch_halflife : spec_.halflife;
+    SmoothLsWeights(std::span(&root_example_, 1), std::span(&root_target, 1), dt, halflife);
   }
   started_ = true;
   f.x = x_;
+  f.root_example = root_example_;
 
   // 4. q^ = f(x)
   const anim::Pose q_exp = ExamplePose(f.example_time, previous_time, dt, first);
   anim::Pose q_hat = ComposeLsPose(q_rt, q_exp, x_);
-  if (spec_.root_from_example) q_hat.translations[0] = q_exp.translations[0];
+  // the performer's root where a touch makes it literal, moved over the floor to where the
+  // composed root was when the touch began: the character lands where it falls, not where the
+  // performer is (a walker some way off), and moves on from there as the performer moves
+  if (lands) {
+    const Vec3 before = previous_root_example * q_exp.translations[0] +
+                        (1 - previous_root_example) * (q_rt.translations[0] + root_offset_);
+    root_offset_ = before - q_rt.translations[0];
+    root_offset_.z() = 0;
+  }
+  if (root_example_ == 1.0) {
+    q_hat.translations[0] = q_exp.translations[0];
+  } else if (spec_.root_from_example) {
+    q_hat.translations[0] = root_example_ * q_exp.translations[0] +
+                            (1 - root_example_) * (q_rt.translations[0] + root_offset_);
+  }
   // between the pelvis and a constrained effector, the joints merged into a body (a clavicle in
   // the thorax, extra spine segments) keep the body model's rotation: the simulated body is
   // rigid there, so a shoulder moved by the performer's clavicle or spine would put the

@@ -278,6 +278,63 @@ TEST_F(LsPolicyTest, AHandThatLetsGoOfItsGripIsFreeUntilItTakesHoldAgain) {
   EXPECT_GT(free_nearest, 0.3);  // let go, the hand is nowhere near it
 }
 
+// What the simulated character touches is constrained for it (paper 1, section 3: S_c^vc): the
+// hanging character's left foot lands (touching over 1.0-1.5 s) where the performer stands, so x
+// on that leg goes from 1 to 0 with touch_halflife, the leg follows the performer, and so does
+// q^'s root (root_example 0); when the foot leaves, both go back with the halflife. The right
+// foot, still in the air, keeps x = 1. A touching hand, which the performer does not have
+// constrained, changes nothing (x stays 0), and a touch gives no repair target.
+TEST_F(LsPolicyTest, AnEffectorTheCharacterTouchesWithIsConstrainedForIt) {
+  auto policy = LsPolicy::Create(Spec());
+  ASSERT_TRUE(policy.ok()) << policy.error().message();
+  const LsPolicySpec& spec = policy->spec();
+  ASSERT_EQ(spec.effectors[2], Segment::kHandRight);
+  ASSERT_EQ(spec.effectors[3], Segment::kFootLeft);
+  ASSERT_LT(spec.touch_halflife, spec.halflife);
+  const int knee_l = body_->body(Segment::kShankLeft).joint;
+  const int knee_r = body_->body(Segment::kShankRight).joint;
+  const int elbow_r = body_->body(Segment::kForearmRight).joint;
+  const double rate = performer_->frame_rate;
+  const std::vector<std::uint8_t> landed = {0, 0, 1, 1, 0};  // hand_r and foot_l touch
+  const int n = std::min(performer_->num_frames, static_cast<int>(2.5 * rate));
+  ASSERT_GT(n / rate, 2.0);
+  double expected = 1, lowest = 1, lowest_root = 1;  // x at the knee as the filter moves it
+  for (int f = 0; f < n; ++f) {
+    const double t = f / rate, dt = f > 0 ? 1 / rate : 0;
+    const bool touching = t >= 1.0 && t < 1.5;
+    policy->Apply(
+        performer_->frame(f), t, dt,
+        touching ? std::span<const std::uint8_t>(landed) : std::span<const std::uint8_t>());
+    const LsFrame& lf = policy->last();
+    ASSERT_EQ(lf.touching.size(), spec.effectors.size());
+    EXPECT_EQ(lf.touching[3], touching ? 1 : 0) << t;
+    EXPECT_EQ(lf.character[3], touching ? 1 : 0) << t;
+    EXPECT_EQ(lf.character[2], touching ? 1 : 0) << t;
+    EXPECT_EQ(lf.character[1], 1) << t;  // the grip's constraint, as before
+    EXPECT_EQ(lf.targets.size(), 1u) << t;
+    EXPECT_EQ(lf.x[knee_r], 1.0) << t;
+    EXPECT_EQ(lf.x[elbow_r], 0.0) << t;
+    const double goal = touching ? 0.0 : 1.0;
+    const double halflife = touching ? spec.touch_halflife : spec.halflife;
+    expected += (1 - std::exp2(-dt / halflife)) * (goal - expected);
+    EXPECT_NEAR(lf.x[knee_l], expected, 1e-9) << t;
+    EXPECT_NEAR(lf.root_example, expected, 1e-9) << t;
+    lowest = std::min(lowest, lf.x[knee_l]);
+    lowest_root = std::min(lowest_root, lf.root_example);
+  }
+  RecordProperty("landed_knee_x_min", std::to_string(lowest));
+  EXPECT_LT(lowest, 1e-3);
+  EXPECT_LT(lowest_root, 1e-3);
+  EXPECT_GT(policy->last().x[knee_l], 0.95);  // 1 s after the foot left
+
+  // the first frame already touching: x starts at its target, 0 on the landed leg
+  policy->Reset();
+  policy->Apply(performer_->frame(0), 0, 0, landed);
+  EXPECT_EQ(policy->last().x[knee_l], 0.0);
+  EXPECT_EQ(policy->last().x[knee_r], 1.0);
+  EXPECT_EQ(policy->last().root_example, 0.0);
+}
+
 TEST_F(LsPolicyTest, BadSpecsAreRefusedWithTheReason) {
   LsPolicySpec spec = Spec();
   spec.constraints[0].effector = Segment::kThorax;

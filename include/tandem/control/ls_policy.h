@@ -7,9 +7,14 @@
 //      height above z = 0 and speed, with hysteresis), or as given;
 //   2. the character's: an effector is constrained while one of the example's constraints on it
 //      holds at the example's current time and, where the character grips with that effector
-//      (LsPolicySpec::holds), a grip holds at the scene's current time;
-//   3. x = LsWeights(...) (1 on the branches of S_c^u ∩ S_f^vc), smoothed by a halflife;
-//   4. q^ = ComposeLsPose(q_rt, q_exp, x), the root's translation the example's or q_rt's;
+//      (LsPolicySpec::holds), a grip holds at the scene's current time; or while the simulated
+//      character touches a support with it (the caller's `character_touching`: feet landed on
+//      the floor are constrained for the character as they are for the performer);
+//   3. x = LsWeights(...) (1 on the branches of S_c^u ∩ S_f^vc), smoothed by a halflife (by
+//      touch_halflife where a touch moves it);
+//   4. q^ = ComposeLsPose(q_rt, q_exp, x), the root's translation the example's or q_rt's (the
+//      performer's, moved to where the character is, while the character touches a support
+//      with an effector the performer has constrained: it stands where the performer stands);
 //   5. repair: SolveIk to the active constraints' targets (a world point, or where the example's
 //      own effector is) over each effector's limb, within the body model's joint ranges; what
 //      the limbs cannot reach, the root's translation makes up.
@@ -70,6 +75,11 @@ struct LsPolicySpec {
   std::optional<std::vector<std::uint8_t>> performer_constrained;
   anim::ContactThresholds contacts;
   double halflife = 0.15;  // [s] >= 0, of x's changes
+  // [s] >= 0, of the changes of x (and of the root's weight, LsFrame::root_example) toward what
+  // the simulated character's touches make it (Apply's `character_touching`): a body landing
+  // on its feet needs its target down with it within a few frames (0: at once). Back from a
+  // touch, x moves with `halflife`
+  double touch_halflife = 0.02;
   // [s] >= 0: when q_exp's time jumps (the recognizer's clock locks on or relocks, a looped
   // example starts over), q_exp goes from the pose it was at to the new one with this halflife
   // instead of at once: the jump's offset decays while the new motion plays (0: at once)
@@ -87,10 +97,15 @@ struct LsPolicySpec {
 
 // What the last Apply did.
 struct LsFrame {
-  double example_time = 0;                      // [s] of q_exp
-  std::vector<std::uint8_t> performer;          // (neffectors) constrained for the performer
-  std::vector<std::uint8_t> character;          // (neffectors) constrained for the character
-  std::vector<double> x;                        // (njoints) smoothed weights used
+  double example_time = 0;              // [s] of q_exp
+  std::vector<std::uint8_t> performer;  // (neffectors) constrained for the performer
+  std::vector<std::uint8_t> character;  // (neffectors) constrained for the character
+  std::vector<std::uint8_t> touching;   // (neffectors) of those, touching as the caller said
+  std::vector<double> x;                // (njoints) smoothed weights used
+  // [0, 1] the weight of q_exp's root translation in q^ (the rest q_rt's), smoothed as x: 1
+  // with root_from_example, 0 while the character touches something with an effector the
+  // performer has constrained (it stands where the performer stands), 0 without
+  double root_example = 1;
   std::vector<anim::IkTarget> targets;          // active constraints' targets
   std::vector<anim::Segment> target_effectors;  // (ntargets) which effector each is
   double error_before = 0;                      // [m] largest target distance in q^
@@ -106,15 +121,21 @@ class LsPolicy {
 
   // The composed and repaired pose for a performer pose q_rt (of the character's skeleton, in
   // the world) at scene time t [s], which is also the example's clock, dt [s] after the
-  // previous call.
-  anim::Pose Apply(const anim::Pose& q_rt, double t, double dt);
+  // previous call. `character_touching` is empty (nothing touched) or (neffectors): nonzero
+  // where the simulated character touches a support with the effector (the ground, a fixed
+  // object such as a bar; control::TouchingEffectors, already debounced), which makes it
+  // constrained for the character whatever the example's constraints say. It changes x and
+  // q^'s root (LsFrame::root_example), not the repair's targets: those are still the example's
+  // constraints'.
+  anim::Pose Apply(const anim::Pose& q_rt, double t, double dt,
+                   std::span<const std::uint8_t> character_touching = {});
   // The same with q_exp, and the example's constraints, at `example_time` [s] of the example
   // (0 at its first frame; looped or held past its end as `loop` says) chosen by the caller: the
   // recognized phase of the performance (recognition/example_clock.h, paper 1 section 3: q_exp
   // "advances with the performance") instead of the example's own clock. The holds are looked
-  // up at `scene_time` [s]. dt as in Apply.
+  // up at `scene_time` [s]. dt and character_touching as in Apply.
   anim::Pose ApplyAtExampleTime(const anim::Pose& q_rt, double example_time, double scene_time,
-                                double dt);
+                                double dt, std::span<const std::uint8_t> character_touching = {});
   // Forgets the contact states, x and the previous frame (a new performer).
   void Reset();
 
@@ -141,6 +162,9 @@ class LsPolicy {
   std::vector<std::uint8_t> contact_;  // (neffectors) detector state
   std::vector<Vec3> previous_w_;       // (neffectors) effector positions last frame
   std::vector<double> x_;              // (njoints)
+  double root_example_ = 1;            // LsFrame::root_example
+  Vec3 root_offset_ = Vec3::Zero();    // [m] over the floor, from q_rt's root to the literal root
+  bool root_on_touch_ = false;         // root_example_ is going to 0 for a touch
   LsFrame last_;
   // q_exp after a jump of its time: the pose shown last frame, and the decaying offsets from
   // the example's pose to it (identity / zero when not blending)
@@ -150,6 +174,7 @@ class LsPolicy {
   bool blending_ = false;
   // scratch
   std::vector<std::size_t> active_;  // indices of the constraints holding at this frame
+  std::vector<std::uint8_t> held_;   // (neffectors) constrained by the example's constraints
   std::vector<Transform> world_;
   anim::Pose start_;
 };
