@@ -71,6 +71,7 @@ add_dependencies(recognize_cli_test tandem)
 
 # the LS compositor and pose repair on a capture: standing performer, hanging character
 tandem_add_test(ls_scenario_test SOURCES control/ls_scenario_test.cpp control/ls_policy_test.cpp
+          control/ls_stream_test.cpp
   LIBS tandem::control tandem::recognition tandem::io)
 
 # The live server: protocol and live world without sockets, then a Beast client against a server
