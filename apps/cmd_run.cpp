@@ -9,11 +9,15 @@
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
+#include <vector>
 
 #include "character.h"
 #include "commands.h"
 #include "scene_setup.h"
 #include "tandem/anim/kinematics.h"
+#include "tandem/control/ls_stream.h"
 #include "tandem/control/simulation.h"
 #include "tandem/io/bvh.h"
 #include "tandem/io/file.h"
@@ -52,10 +56,13 @@ struct Recorded {
 // What an LS character's policy did over its motion (docs/ls-control.md): the repair targets'
 // distances before and after repair, and x per body (at the body's joint): mean, min and max.
 // With a recognizer, `followed` (per frame: the clock followed the performance) is not empty, and
-// the summary says what drove q_exp's time and where it was at each frame.
+// the summary says what drove q_exp's time and where it was at each frame. `frames` are the
+// frames composed: all of the motion's, or a dynamic character's up to where the run reached
+// (composed in the simulation loop), `followed` those frames' first.
 nlohmann::json LsSummary(const control::CharacterSetup& setup,
-                         const std::vector<control::LsFrame>& frames,
-                         const std::vector<std::uint8_t>& followed) {
+                         std::span<const control::LsFrame> frames,
+                         std::span<const std::uint8_t> followed) {
+  followed = followed.first(std::min(followed.size(), frames.size()));
   double before = 0, after = 0;
   long constrained = 0;
   for (const control::LsFrame& f : frames) {
@@ -86,7 +93,8 @@ nlohmann::json LsSummary(const control::CharacterSetup& setup,
     for (const control::LsFrame& f : frames)
       times.push_back(std::round(f.example_time * 1e4) / 1e4);
     out["example_times"] = std::move(times);
-    out["followed"] = followed;  // per frame, 1: the clock followed the recognized action
+    // per frame, 1: the clock followed the recognized action
+    out["followed"] = std::vector<std::uint8_t>(followed.begin(), followed.end());
     out["followed_frames"] = std::count(followed.begin(), followed.end(), 1);
   }
   return out;
@@ -120,6 +128,24 @@ int RunScene(const RunArgs& args) {
 
   auto sim = control::Simulation::Create(std::move(spec));
   if (!sim) return Fail(sim.error().message());
+  // a dynamic LS character's frames are composed again as the simulation reaches them, with what
+  // the simulated body touches (control/ls_stream.h: landed feet are constrained for the
+  // character); a kinematic character's touches change nothing, so it keeps the composed motion
+  std::vector<std::optional<control::LsStream>> streams(sim->num_characters());
+  for (int c = 0; c < sim->num_characters(); ++c) {
+    const control::CharacterSetup& setup = sim->spec().characters[c];
+    if (!setup.ls || setup.controller == control::ControllerKind::kKinematic) continue;
+    auto stream = control::LsStream::Create(*sim, c, std::move(built->ls_performers[c]),
+                                            std::move(built->ls_example_times[c]));
+    if (!stream) return Fail(stream.error().message());
+    streams[c].emplace(std::move(*stream));
+    streams[c]->ComposeAhead(*sim, sim->time());  // the frames the first output frame shows
+  }
+  // what each LS character's policy did, per frame of its motion (empty without a policy)
+  const auto ls_frames_of = [&](int c) -> std::span<const control::LsFrame> {
+    if (streams[c]) return streams[c]->frames();
+    return ls_frames[c];
+  };
 
   std::error_code ec;
   std::filesystem::create_directories(args.output, ec);
@@ -142,6 +168,14 @@ int RunScene(const RunArgs& args) {
     }
     for (std::size_t g = 0; g < sim->spec().characters[c].grips.size(); ++g) {
       csv += fmt::format(",{}.grip_distance_m.{}", n, g);
+    }
+    // an LS character: x per body (at the body's joint) and the effectors it touches with
+    if (!ls_frames[c].empty()) {
+      const control::CharacterSetup& setup = sim->spec().characters[c];
+      for (const anim::Body& b : setup.body.bodies) csv += fmt::format(",{}.x.{}", n, b.name);
+      for (anim::Segment e : setup.ls->effectors) {
+        csv += fmt::format(",{}.touching.{}", n, anim::SegmentName(e));
+      }
     }
   }
   csv += "\n";
@@ -175,12 +209,17 @@ int RunScene(const RunArgs& args) {
       const anim::Pose simulated = sim->SimulatedPose(c);
       recorded[c].simulated.AppendFrame(simulated);
       // an LS character: how far the simulated effectors are from the repair's targets
-      const std::vector<control::LsFrame>& lf = ls_frames[c];
+      const std::span<const control::LsFrame> lf = ls_frames_of(c);
       if (!lf.empty()) {
         const control::CharacterSetup& setup = sim->spec().characters[c];
         const double t = sim->MotionTime(c, sim->time());
         const auto k = std::clamp<long>(std::lround(t * setup.motion.frame_rate), 0,
                                         static_cast<long>(lf.size()) - 1);
+        for (const anim::Body& b : setup.body.bodies)
+          csv += fmt::format(",{:.4f}", lf[k].x[b.joint]);
+        for (std::size_t e = 0; e < setup.ls->effectors.size(); ++e) {
+          csv += fmt::format(",{}", e < lf[k].touching.size() ? int{lf[k].touching[e]} : 0);
+        }
         if (!lf[k].targets.empty()) {
           const auto world = anim::ForwardKinematics(setup.motion.skeleton, simulated);
           for (const anim::IkTarget& target : lf[k].targets) {
@@ -207,6 +246,9 @@ int RunScene(const RunArgs& args) {
   record_frame();
   next_frame += frame_interval;
   for (long i = 0; i < steps; ++i) {
+    for (std::optional<control::LsStream>& stream : streams) {
+      if (stream) stream->ComposeAhead(*sim, sim->time() + scene->timestep);
+    }
     sim->Step();
     record_events();
     for (int c = 0; c < sim->num_characters(); ++c) {
@@ -253,7 +295,7 @@ int RunScene(const RunArgs& args) {
     }
     nlohmann::json ls = nullptr;
     if (!ls_frames[c].empty()) {
-      ls = LsSummary(sim->spec().characters[c], ls_frames[c], ls_followed[c]);
+      ls = LsSummary(sim->spec().characters[c], ls_frames_of(c), ls_followed[c]);
       ls["simulated_constraint_error_max_m"] = r.ls_simulated_error_max;
     }
     // grips: how well the hand held on, and for how long

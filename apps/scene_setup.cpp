@@ -316,6 +316,8 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
     out.ls_frames.emplace_back();
     out.ls_follow.emplace_back();
     out.ls_followed.emplace_back();
+    out.ls_performers.emplace_back();
+    out.ls_example_times.emplace_back();
     if (c.ls) {
       const std::string path = fmt::format("character[{}].ls", spec.characters.size());
       auto ls = BuildLs(*c.ls, setup, path);
@@ -346,8 +348,10 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
       for (int f = 0; f < setup.motion.num_frames; ++f) {
         scene_times[f] = FirstSceneTime(setup, f / setup.motion.frame_rate);
       }
+      out.ls_performers.back() = setup.motion;
       setup.motion = control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back(),
                                             example_times, scene_times);
+      out.ls_example_times.back() = std::move(example_times);
     }
     spec.characters.push_back(std::move(setup));
   }

@@ -27,6 +27,12 @@ struct SceneSimulation {
   // (ncharacters) per frame of an LS character's motion with a recognizer, whether the clock
   // followed the performance (ExampleClock::following); empty otherwise
   std::vector<std::vector<std::uint8_t>> ls_followed;
+  // (ncharacters) an LS character's motion before the policy composed it (q_rt, placed in the
+  // world; empty for characters without [character.ls]), and q_exp's time at each of its
+  // frames (empty: the example's own clock): what `tandem run` composes a dynamic character's
+  // frames from again as the simulation reaches them (control/ls_stream.h)
+  std::vector<anim::Motion> ls_performers;
+  std::vector<std::vector<double>> ls_example_times;
 };
 
 Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene);

@@ -298,8 +298,64 @@ TEST_F(CliTest, HangLetGoDropsTheBodyFromTheBar) {
   EXPECT_LT(held_wrist, 0.01) << "the wrist left the bar before letting go";
   EXPECT_GT(hanging_root, 1.0) << "the body did not hang before letting go";
   EXPECT_GT(free_wrist, 0.3) << "the hand did not come away from the bar";
-  EXPECT_GT(hanging_root - lowest_root, 0.5) << "the body did not drop";
+  // the feet hang 1 m above the floor; landed on them, the pelvis dips to 0.79 m (measured)
+  EXPECT_GT(hanging_root - lowest_root, 0.3) << "the body did not drop";
   EXPECT_LT(falling_hand_y, 0.05) << "the hand that let go is still a support";
+}
+
+// examples/hang_letgo.toml for 6 s: after the drop the feet touch the floor, which the performer
+// stands on, so they are constrained for the character too (control/ls_stream.h): x goes to 0 on
+// the legs, the root to the performer's, and the character stands. With the character's
+// constraint states from the example's constraints only, the landed feet stayed "free", the
+// legs and the root kept the hanging example's, the foot servos pulled the feet toward it and
+// the body fell over (pelvis 0.13 m at 5.48 s), then was thrown back up to 0.61 m at 5.83 s.
+TEST_F(CliTest, HangLetGoLandsAndStandsOnTheFeetItTouchesWith) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "hang_letgo.toml";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()) +
+                          " --duration 6 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& c = j["characters"][0];
+  EXPECT_FALSE(c["fell"].get<bool>());
+  EXPECT_EQ(c["divergences"].get<int>(), 0);
+  EXPECT_LT(c["grips"][0]["error_max_m"].get<double>(), 0.01);
+  EXPECT_EQ(c["ls"]["frames"].get<int>(), 181);  // the run reaches stand_wave.bvh's last frame
+  EXPECT_LT(c["ls"]["x"]["shank_l"]["min"].get<double>(), 0.01);
+
+  const MetricsCsv csv = ReadMetricsCsv(dir_ / "metrics.csv");
+  ASSERT_FALSE(csv.rows.empty());
+  const std::size_t time = csv.Column("time_s"), root = csv.Column("hanger.root_height_m"),
+                    x_thigh = csv.Column("hanger.x.thigh_l"),
+                    x_shank = csv.Column("hanger.x.shank_r"),
+                    foot_l = csv.Column("hanger.touching.foot_l"),
+                    foot_r = csv.Column("hanger.touching.foot_r");
+  double landed = -1, lowest = 1e9, highest = 0, x_largest = 0;
+  int untouched = 0;
+  for (const std::vector<double>& v : csv.rows) {
+    const double t = v.at(time);
+    if (t < 3.5) {
+      EXPECT_EQ(v.at(x_thigh), 1.0) << t;  // hanging: the legs follow the example
+      EXPECT_EQ(v.at(foot_l) + v.at(foot_r), 0.0) << t;
+      continue;
+    }
+    if (landed < 0 && v.at(foot_l) + v.at(foot_r) > 0) landed = t;
+    if (landed < 0 || t < landed + 0.5) continue;
+    lowest = std::min(lowest, v.at(root));
+    highest = std::max(highest, v.at(root));
+    x_largest = std::max({x_largest, v.at(x_thigh), v.at(x_shank)});
+    untouched += v.at(foot_l) + v.at(foot_r) < 2;
+  }
+  RecordProperty("landed_s", std::to_string(landed));
+  RecordProperty("pelvis_after_landing_min_m", std::to_string(lowest));
+  RecordProperty("pelvis_after_landing_max_m", std::to_string(highest));
+  RecordProperty("leg_x_after_landing_max", std::to_string(x_largest));
+  ASSERT_GT(landed, 3.5) << "the feet never touched the floor";
+  EXPECT_LT(landed, 3.8);
+  EXPECT_EQ(untouched, 0) << "the feet left the floor after landing";
+  EXPECT_LT(x_largest, 0.01) << "the landed legs still follow the example";
+  // standing: the performer's pelvis height (0.96 m), neither lying nor thrown back up
+  EXPECT_GT(lowest, 0.85);
+  EXPECT_LT(highest, 1.1);
 }
 
 // examples/hang_follow.toml: the performer waves 1.5 s later and at 0.8 times the tempo of the
