@@ -154,11 +154,15 @@ void LiveWorld::SetLivePose(int c, const PoseFrame& frame, double rate) {
     // grips are on the simulation's clock either way
     if (started) ls_[c]->Reset();
     const double dt = started ? 0.0 : 1.0 / rate;
+    // what the simulated character touches now is constrained for it, as in `tandem run`
+    // (control/ls_stream.h): landed feet make x 0 on legs the performer stands on
+    control::TouchingEffectors(*sim_, c, ls_[c]->spec().effectors, touching_);
     if (follow_[c]) {
       if (started) follow_[c]->Reset();
-      pose = ls_[c]->ApplyAtExampleTime(pose, follow_[c]->Push(pose, l.time), time(), dt);
+      pose =
+          ls_[c]->ApplyAtExampleTime(pose, follow_[c]->Push(pose, l.time), time(), dt, touching_);
     } else {
-      pose = ls_[c]->Apply(pose, time(), dt);
+      pose = ls_[c]->Apply(pose, time(), dt, touching_);
     }
   }
   if (l.frames.num_frames >= kLiveFrames) {

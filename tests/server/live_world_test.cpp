@@ -226,6 +226,7 @@ TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
   setup.ls = std::move(ls);
   setup.controller = control::ControllerKind::kKd;
   const int hand = setup.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  const int knee = setup.body.body(anim::Segment::kShankLeft).joint;
   setup.grips.push_back({.body = hand, .target_w = bar, .end = let_go});
   auto policy = control::CreateLsPolicy(setup);
   ASSERT_TRUE(policy) << policy.error().message();
@@ -242,12 +243,24 @@ TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
   const int first = anim::LeadingPoseFrames(clip);
   const double step = 1.0 / clip.frame_rate;
   double held_worst = 0, free_farthest = 0, hanging_root = 0, lowest_root = 1e9, free_hand_y = 1;
+  double landed_leg_x = 1, landed_root_example = 1;  // the least after landing
+  int touching_frames = 0;
   for (int f = 0; f < 45; ++f) {
     const double t = live->time();
     live->SetLivePose(0, FrameOf(clip, first + f, f), clip.frame_rate);
     const control::LsFrame* lf = live->ls_frame(0);
     ASSERT_NE(lf, nullptr);
     EXPECT_EQ(lf->targets.size(), t < let_go ? 1u : 0u) << t;
+    // the feet the simulated body landed on are constrained for it (the walker's are)
+    ASSERT_EQ(lf->touching.size(), 5u);
+    if (t < let_go) {
+      EXPECT_EQ(lf->touching[3] + lf->touching[4], 0) << t;
+      EXPECT_EQ(lf->x[knee], 1.0) << t;
+    } else if (lf->touching[3]) {
+      ++touching_frames;
+      landed_leg_x = std::min(landed_leg_x, lf->x[knee]);
+      landed_root_example = std::min(landed_root_example, lf->root_example);
+    }
     for (int s = 0; s < static_cast<int>(step / live->spec().timestep); ++s) {
       live->Step();
       const control::CharacterMetrics& m = live->simulation().metrics(0);
@@ -270,6 +283,10 @@ TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
   // the ~0.3 m the hanging feet were above the floor
   EXPECT_GT(hanging_root - lowest_root, 0.2) << "the body did not drop";
   EXPECT_LT(free_hand_y, 0.5) << "the hand that let go is still a support";
+  RecordProperty("landed_leg_x_min", std::to_string(landed_leg_x));
+  EXPECT_GT(touching_frames, 5);
+  EXPECT_LT(landed_leg_x, 0.05) << "the landed leg still follows the example";
+  EXPECT_LT(landed_root_example, 0.05);
 }
 
 // Issue 5: a recognizer following the live performer drives q_exp. The character's example is

@@ -58,8 +58,9 @@ class LiveWorld {
   void ReleaseLive(int character);
   bool live(int character) const { return live_[character].active; }
   // A character with an LS policy (CharacterSetup::ls): each performer frame is q_rt, and the
-  // target is the composed and repaired pose (control/ls_policy.h). What the last frame's
-  // policy did, or null for a character without one or before its first frame.
+  // target is the composed and repaired pose (control/ls_policy.h), the effectors the simulated
+  // character touches a support with constrained for it (Simulation::touching_support). What the
+  // last frame's policy did, or null for a character without one or before its first frame.
   const control::LsFrame* ls_frame(int character) const;
   // The recognizer following a character's performer (q_exp's time), or null for a character
   // without one.
@@ -113,6 +114,7 @@ class LiveWorld {
   std::vector<std::optional<control::LsPolicy>> ls_;               // (ncharacters)
   std::vector<std::optional<recognition::PhaseFollower>> follow_;  // (ncharacters)
   std::optional<physics::KinematicState> live_target_;             // scratch for UpdateTarget
+  std::vector<std::uint8_t> touching_;  // scratch: an LS character's effectors touching
   std::vector<Push> pushes_;
   std::vector<LiveEvent> events_;
   int first_projectile_ = 0;
