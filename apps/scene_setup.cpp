@@ -167,6 +167,7 @@ Result<BuiltLs> BuildLs(const io::SceneLs& ls, const control::CharacterSetup& se
   spec.effectors = ls.effectors;
   spec.halflife = ls.halflife;
   spec.jump_halflife = ls.jump_halflife;
+  spec.touch_halflife = ls.touch_halflife;
   spec.root_from_example = ls.root == "example";
   spec.ik.max_iterations = ls.repair_iterations;
   if (ls.performer_constrained) {

@@ -51,6 +51,7 @@ constexpr std::string_view kLsKeys[] = {"actions",
                                         "recognizer",
                                         "unrecognized",
                                         "jump_halflife",
+                                        "touch_halflife",
                                         "constraint"};
 constexpr std::string_view kLsRoots[] = {"example", "performer"};
 constexpr std::string_view kLsUnrecognized[] = {"play", "hold"};
@@ -256,6 +257,7 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
   }
   if (Status s = t.Choice("unrecognized", kLsUnrecognized, &ls->unrecognized); !s) return s;
   if (Status s = t.Number("jump_halflife", kNonNegative, &ls->jump_halflife); !s) return s;
+  if (Status s = t.Number("touch_halflife", kNonNegative, &ls->touch_halflife); !s) return s;
   ls->action_where = t.WhereOf("action");
   if (const toml::node* node = t.Find("constraint")) {
     auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"), locator);

@@ -438,10 +438,13 @@ TEST(SceneTest, LsRecognizerKeysResolveAndKeepTheirPlaces) {
   EXPECT_EQ(ls.action_where, "/scenes/demo/scene.toml:7:12");
   EXPECT_EQ(ls.unrecognized, "play");  // defaults
   EXPECT_EQ(ls.jump_halflife, 0.1);
-  auto hold = ParseScene(kLs + "  unrecognized = \"hold\"\n  jump_halflife = 0\n", kSceneFile);
+  EXPECT_EQ(ls.touch_halflife, 0.02);
+  auto hold = ParseScene(
+      kLs + "  unrecognized = \"hold\"\n  jump_halflife = 0\n  touch_halflife = 0.1\n", kSceneFile);
   ASSERT_TRUE(hold.ok()) << hold.error().message();
   EXPECT_EQ(hold->characters[0].ls->unrecognized, "hold");
   EXPECT_EQ(hold->characters[0].ls->jump_halflife, 0.0);
+  EXPECT_EQ(hold->characters[0].ls->touch_halflife, 0.1);
   // with a clip instead of an ACTIONS.toml, action names the model's action
   auto clip =
       ParseScene(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""), kSceneFile);
@@ -605,6 +608,8 @@ std::vector<Case> Cases() {
        "character[0].ls.unrecognized must be one of play, hold, got 'stop'"},
       {"LsJumpHalflifeNegative", kLs + "  jump_halflife = -1\n", 9, 19,
        "character[0].ls.jump_halflife must be >= 0"},
+      {"LsTouchHalflifeNegative", kLs + "  touch_halflife = -1\n", 9, 20,
+       "character[0].ls.touch_halflife must be >= 0"},
       {"LsActionWithExampleNeedsActionsOrRecognizer",
        Replace(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""),
                "  recognizer = \"models/raise.json\"\n", ""),

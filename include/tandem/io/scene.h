@@ -82,6 +82,7 @@ struct SceneLs {
   // q_exp's clock "play"s the example on its own clock, or "hold"s where it is
   std::string unrecognized = "play";
   double jump_halflife = 0.1;    // [s] >= 0, LsPolicySpec::jump_halflife
+  double touch_halflife = 0.02;  // [s] >= 0, LsPolicySpec::touch_halflife
   std::string recognizer_where;  // "file:line:column" of the recognizer key
   std::string action_where;      // "file:line:column" of the action key; empty if absent
 };
