@@ -5,8 +5,10 @@
 // for 10 actions.
 #include <benchmark/benchmark.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <span>
 #include <vector>
 
 #include "mocap_data.h"
@@ -176,6 +178,14 @@ void BM_LsPolicyApply(benchmark::State& state) {
                               .start = 0,
                               .end = spec.example.duration(),
                               .target_w = Vec3(0.2, 0.1, 2.3)});
+  // /1: the simulated character touches the floor with both feet where the performer stands
+  // (the touch path: a second LsWeights, per-joint halflives, the performer's root)
+  const std::vector<std::uint8_t> feet = {0, 0, 0, 1, 1};
+  std::span<const std::uint8_t> touching;
+  if (state.range(0) == 1) {
+    spec.performer_constrained = feet;
+    touching = feet;
+  }
   auto policy = control::LsPolicy::Create(spec);
   if (!policy) {
     state.SkipWithError(policy.error().message().c_str());
@@ -183,13 +193,13 @@ void BM_LsPolicyApply(benchmark::State& state) {
   }
   int f = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(
-        policy->Apply(performer.frame(f), f / performer.frame_rate, 1 / performer.frame_rate));
+    benchmark::DoNotOptimize(policy->Apply(performer.frame(f), f / performer.frame_rate,
+                                           1 / performer.frame_rate, touching));
     f = (f + 1) % performer.num_frames;
   }
   state.counters["iterations_last"] = policy->last().iterations;
 }
-BENCHMARK(BM_LsPolicyApply)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LsPolicyApply)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // What follows a performer for q_exp's time (recognition/example_clock.h), per 30 Hz performer
 // pose as `tandem serve` runs it: features of the pose, the recognizer with the fixture's
