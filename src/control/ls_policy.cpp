@@ -258,7 +258,7 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
 
   // 3. x, smoothed (the first frame starts at its target: nothing to pop from), and the weight
   // of the example's root translation: 1 (root_from_example), but 0 while the character touches
-  // something with an effector the performer has constrained too. The character then stands on
+  // a support with an effector the performer has constrained too. The character then stands on
   // what the performer stands on, and its legs, literal there (x = 0), put its root where the
   // performer's legs put the performer's: the example's root (a body hanging at a bar) on top
   // of the performer's standing legs would hold the landed feet in the air.
