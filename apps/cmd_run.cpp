@@ -197,6 +197,22 @@ int RunScene(const RunArgs& args) {
       }
     }
   };
+  // what the replay's viewer says of each LS character (server::LsView): x per body, q_exp's time,
+  // the example's action and whether the recognizer follows the performer
+  std::vector<std::string> ls_actions(sim->num_characters());
+  for (int c = 0; c < sim->num_characters(); ++c) {
+    if (!scene->characters[c].ls) continue;
+    const io::SceneLs& l = *scene->characters[c].ls;
+    ls_actions[c] = built->ls_follow[c] ? built->ls_follow[c]->action
+                    : !l.action.empty() ? l.action
+                    : l.example         ? l.example->stem().string()
+                                        : std::string();
+  }
+  std::vector<std::vector<double>> ls_body_x(sim->num_characters());
+#ifdef TANDEM_WITH_SERVER
+  std::vector<server::LsView> ls_views(sim->num_characters());
+  std::vector<const server::LsView*> ls_view_of(sim->num_characters(), nullptr);
+#endif
   auto record_frame = [&] {
     csv += fmt::format("{:.4f}", sim->time());
     for (int c = 0; c < sim->num_characters(); ++c) {
@@ -215,8 +231,19 @@ int RunScene(const RunArgs& args) {
         const double t = sim->MotionTime(c, sim->time());
         const auto k = std::clamp<long>(std::lround(t * setup.motion.frame_rate), 0,
                                         static_cast<long>(lf.size()) - 1);
-        for (const anim::Body& b : setup.body.bodies)
+        ls_body_x[c].clear();
+        for (const anim::Body& b : setup.body.bodies) {
+          ls_body_x[c].push_back(lf[k].x[b.joint]);
           csv += fmt::format(",{:.4f}", lf[k].x[b.joint]);
+        }
+#ifdef TANDEM_WITH_SERVER
+        ls_views[c] =
+            server::LsView{.x = ls_body_x[c],
+                           .example_time = lf[k].example_time,
+                           .action = ls_actions[c],
+                           .following = ls_followed[c].empty() ? -1 : int{ls_followed[c][k] != 0}};
+        ls_view_of[c] = &ls_views[c];
+#endif
         for (std::size_t e = 0; e < setup.ls->effectors.size(); ++e) {
           csv += fmt::format(",{}", e < lf[k].touching.size() ? int{lf[k].touching[e]} : 0);
         }
@@ -232,7 +259,7 @@ int RunScene(const RunArgs& args) {
     }
     csv += "\n";
 #ifdef TANDEM_WITH_SERVER
-    replay.Record(*sim, frame_events);
+    replay.Record(*sim, frame_events, ls_view_of);
 #endif
     frame_events.clear();
   };

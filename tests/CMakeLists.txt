@@ -83,13 +83,14 @@ if(TANDEM_BUILD_SERVER)
 endif()
 
 # The web viewer in headless Debian chromium (viewer/test/browser_test.mjs, playwright-core):
-# live page against `tandem serve`, then the replay.html of a short `tandem run` from file://.
+# live page against `tandem serve`, then the replay.html of a short `tandem run` from file:// (of
+# hang_follow.toml, whose LS policy the replay shows).
 # Screenshots go to test-artifacts/viewer/.
 if(TANDEM_BUILD_SERVER AND TARGET tandem_viewer)
   set(viewer_artifacts ${CMAKE_BINARY_DIR}/test-artifacts/viewer)
   add_test(NAME viewer_replay_run
-           COMMAND tandem run ${PROJECT_SOURCE_DIR}/examples/ball_hit.toml -o ${viewer_artifacts}/run
-                   --duration 1 --quiet)
+           COMMAND tandem run ${PROJECT_SOURCE_DIR}/examples/hang_follow.toml
+                   -o ${viewer_artifacts}/run --duration 3 --quiet)
   set_tests_properties(viewer_replay_run PROPERTIES FIXTURES_SETUP viewer_replay)
   add_test(NAME viewer_browser
            COMMAND ${TANDEM_NODE} ${PROJECT_SOURCE_DIR}/viewer/test/browser_test.mjs

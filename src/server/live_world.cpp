@@ -285,9 +285,20 @@ std::string LiveWorld::SceneJson() const { return server::SceneJson(spec()); }
 std::string LiveWorld::StateJson(double realtime_factor, bool paused, std::uint64_t publish_seq) {
   std::vector<CharacterFrame> frames;
   frames.reserve(num_characters());
+  // an LS character's view: x at each body's joint, where q_exp is, the recognizer's state
+  std::vector<std::vector<double>> body_x(num_characters());
+  std::vector<LsView> views(num_characters());
   for (int c = 0; c < num_characters(); ++c) {
     const control::CharacterSetup& setup = spec().characters[c];
     const control::CharacterMetrics& m = sim_->metrics(c);
+    const control::LsFrame* ls = ls_frame(c);
+    if (ls) {
+      for (const anim::Body& b : setup.body.bodies) body_x[c].push_back(ls->x[b.joint]);
+      views[c] = LsView{.x = body_x[c],
+                        .example_time = ls->example_time,
+                        .action = follow_[c] ? std::string_view(follow_[c]->action()) : "",
+                        .following = follow_[c] ? int{follow_[c]->clock().following()} : -1};
+    }
     frames.push_back(CharacterFrame{.name = setup.name,
                                     .body = &setup.body,
                                     .bodies_w = sim_->state(c).bodies.bodies_w,
@@ -295,7 +306,8 @@ std::string LiveWorld::StateJson(double realtime_factor, bool paused, std::uint6
                                     .y = m.y,
                                     .error = m.tracking_error_mean,
                                     .live = live_[c].active,
-                                    .performer_seq = live_[c].seq});
+                                    .performer_seq = live_[c].seq,
+                                    .ls = ls ? &views[c] : nullptr});
   }
   std::vector<Transform> objects;
   for (std::size_t o = 0; o < spec().objects.size(); ++o) {

@@ -29,7 +29,8 @@ ReplayRecorder::ReplayRecorder(const control::Simulation& sim, double frame_rate
     : scene_(SceneJson(sim.spec())), frame_rate_(frame_rate) {}
 
 void ReplayRecorder::Record(const control::Simulation& sim,
-                            std::span<const control::SimulationEvent> events) {
+                            std::span<const control::SimulationEvent> events,
+                            std::span<const LsView* const> ls) {
   const control::SimulationSpec& spec = sim.spec();
   std::vector<physics::CharacterState> states;
   std::vector<physics::KinematicState> targets;
@@ -47,7 +48,8 @@ void ReplayRecorder::Record(const control::Simulation& sim,
                                     .bodies_w = states[c].bodies.bodies_w,
                                     .target_w = targets[c].bodies_w,
                                     .y = sim.metrics(c).y,
-                                    .error = sim.metrics(c).tracking_error_mean});
+                                    .error = sim.metrics(c).tracking_error_mean,
+                                    .ls = c < static_cast<int>(ls.size()) ? ls[c] : nullptr});
   }
   std::vector<Transform> objects;
   for (std::size_t o = 0; o < spec.objects.size(); ++o) {

@@ -125,7 +125,20 @@ std::string StateJson(double time, double realtime_factor, bool paused, std::uin
       const double y = b < ch.y.size() ? ch.y[b] : ch.default_y;
       fmt::format_to(std::back_inserter(out), "{}{:.3f}", b ? "," : "", y);
     }
-    out += "]}";
+    out += ']';
+    if (ch.ls) {
+      out += ",\"ls\":{\"x\":[";
+      for (std::size_t b = 0; b < ch.ls->x.size(); ++b) {
+        fmt::format_to(std::back_inserter(out), "{}{:.3f}", b ? "," : "", ch.ls->x[b]);
+      }
+      fmt::format_to(std::back_inserter(out),
+                     "],\"example_time\":{:.4f},\"action\":", ch.ls->example_time);
+      AppendString(out, ch.ls->action);
+      out += ",\"following\":";
+      out += ch.ls->following < 0 ? "null" : ch.ls->following ? "true" : "false";
+      out += '}';
+    }
+    out += '}';
   }
   out += "],\"objects\":";
   AppendTransforms(out, objects_w);

@@ -327,6 +327,7 @@ TEST(LiveWorld, RecognizedPhaseDrivesTheExampleOfALivePerformer) {
   const double tempo = 1.4;
   std::vector<double> errors;
   int frames = 0;
+  int states_following = 0;  // state messages whose "ls" says the recognizer follows
   for (int i = 0; lead + tempo * i / clip.frame_rate <= clip.duration(); ++i, ++frames) {
     const anim::Pose pose = anim::SampleMotion(clip, lead + tempo * i / clip.frame_rate);
     PoseFrame frame{.seq = static_cast<std::uint32_t>(i),
@@ -338,8 +339,21 @@ TEST(LiveWorld, RecognizedPhaseDrivesTheExampleOfALivePerformer) {
     if (live->follower(0)->clock().following()) {
       errors.push_back(std::abs(lf->example_time - tempo * i / clip.frame_rate));
     }
-    if (i % 10 == 0) live->Step();
+    if (i % 10 == 0) {
+      live->Step();
+      // what the viewer is told (docs/protocol.md "ls"): the policy's own figures
+      const auto state = nlohmann::json::parse(live->StateJson(1, false, i));
+      const auto& ls = state["characters"][0]["ls"];
+      ASSERT_TRUE(ls.is_object()) << state.dump();
+      EXPECT_EQ(ls["action"], "raise");
+      EXPECT_EQ(ls["following"].get<bool>(), live->follower(0)->clock().following());
+      EXPECT_NEAR(ls["example_time"].get<double>(), lf->example_time, 1e-4);
+      ASSERT_EQ(ls["x"].size(), live->spec().characters[0].body.bodies.size());
+      for (const auto& x : ls["x"]) EXPECT_TRUE(x.get<double>() >= 0 && x.get<double>() <= 1);
+      states_following += ls["following"].get<bool>();
+    }
   }
+  EXPECT_GT(states_following, 0);
   ASSERT_GT(static_cast<int>(errors.size()), frames / 3);
   const testing::ErrorSpread spread = testing::SpreadOf(errors);
   RecordProperty("median_s", std::to_string(spread.median));

@@ -44,6 +44,9 @@ scene.add(grid);
 // y = 1 kinematic (blue) ... y = 0 dynamic (red)
 const BLUE = new THREE.Color(0x3070ff), RED = new THREE.Color(0xff3838);
 const colourOf = (y) => RED.clone().lerp(BLUE, Math.min(1, Math.max(0, y)));
+// x = 1 the example pose q_exp (green) ... x = 0 the performer's q_rt (white): the LS axis
+const GREEN = new THREE.Color(0x30c060), WHITE = new THREE.Color(0xe8e8e8);
+const lsColourOf = (x) => WHITE.clone().lerp(GREEN, Math.min(1, Math.max(0, x)));
 
 // one mesh per body in its body frame: a capsule from `from` to `to`, or the foot's box
 function bodyMesh(b, material) {
@@ -107,6 +110,20 @@ function place(object, a, i) {
   object.quaternion.set(a[i + 4], a[i + 5], a[i + 6], a[i + 3]);
 }
 
+// each body by its KD weight y, or by its LS weight x where the character has an LS policy and
+// the panel asks for it; the selected body lit
+function colourBodies(s) {
+  s.characters.forEach((c, ci) => {
+    const byX = c.ls && $('colour').value === 'x';
+    world.characters[ci]?.bodies.forEach((g, b) => {
+      const sel = selected && selected.character === ci && selected.body === b;
+      g.children[0].material.color.copy(byX ? lsColourOf(c.ls.x[b]) : colourOf(c.y[b]));
+      g.children[0].material.emissive.set(sel ? 0x404040 : 0x000000);
+    });
+  });
+  dirty = true;
+}
+
 // error history for the plot: per character, the last 300 samples [m]
 const history = [];
 let lastState = null;
@@ -116,16 +133,19 @@ function applyState(s) {
   s.characters.forEach((c, ci) => {
     const ch = world.characters[ci];
     if (!ch) return;
-    ch.bodies.forEach((g, b) => {
-      place(g, c.bodies, 7 * b);
-      const sel = selected && selected.character === ci && selected.body === b;
-      g.children[0].material.color.copy(colourOf(c.y[b]));
-      g.children[0].material.emissive.set(sel ? 0x404040 : 0x000000);
-    });
+    ch.bodies.forEach((g, b) => place(g, c.bodies, 7 * b));
     ch.ghosts.forEach((g, b) => place(g, c.target, 7 * b));
     (history[ci] ??= []).push(c.error);
     if (history[ci].length > 300) history[ci].shift();
   });
+  // the LS policies: what q_exp is doing (the colour choice appears once a character has one)
+  hud.ls = s.characters.filter((c) => c.ls).map((c) => {
+    const clock = c.ls.following === null ? 'on its own clock'
+      : c.ls.following ? 'following the performer' : 'not recognized';
+    return `${c.name}: ${c.ls.action || 'example'} ${clock} at ${c.ls.example_time.toFixed(2)} s`;
+  });
+  if (hud.ls.length) $('colour_row').style.display = '';
+  colourBodies(s);
   world.objects.forEach((m, o) => place(m, s.objects, 7 * o));
   if (s.characters.length) {
     // the camera and the light follow the first character's pelvis over the ground
@@ -186,11 +206,12 @@ function noteEventsOf(data) {
 }
 
 // HUD
-const hud = { time: 0, rtf: 0, latency: null, states: 0, paused: false };
+const hud = { time: 0, rtf: 0, latency: null, states: 0, paused: false, ls: [] };
 function drawHud() {
   const lat = hud.latency === null ? '–' : `${hud.latency.toFixed(1)} ms`;
   $('hud').textContent = `sim time ${hud.time.toFixed(2)} s\nreal-time factor ${hud.rtf.toFixed(2)}\n` +
-    `latency ${lat}\nstates ${hud.states}${hud.paused ? '\nPAUSED' : ''}`;
+    `latency ${lat}\nstates ${hud.states}${hud.paused ? '\nPAUSED' : ''}` +
+    hud.ls.map((line) => '\nLS ' + line).join('');
 }
 
 // live: /view for the state, /control for commands
@@ -333,6 +354,11 @@ renderer.domElement.addEventListener('click', (ev) => {
   $('selected').textContent = `${characterName()}:${bodyName()}`;
   if (ev.shiftKey) pushSelected();
 });
+$('colour').onchange = () => {
+  $('colour_legend').textContent = $('colour').value === 'x'
+    ? 'x: green the example (q_exp), white the performer (q_rt)' : 'y: blue kinematic, red dynamic';
+  if (lastState && world) colourBodies(lastState);
+};
 window.addEventListener('resize', () => {
   camera.aspect = window.innerWidth / window.innerHeight;
   camera.updateProjectionMatrix();

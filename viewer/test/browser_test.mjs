@@ -1,7 +1,9 @@
 // Browser test of the viewer in headless Debian chromium (playwright-core, no downloaded browser):
 // `tandem serve` on a free port; the page loads, connects, renders (canvas not blank, screenshot
 // saved), a throw from the UI changes the simulated state; then, if given, a replay.html opens
-// from file:// and renders.
+// from file:// and renders. The replay is of a scene with an LS policy: its HUD says what q_exp
+// is doing, and colouring the bodies by the LS weight x instead of the KD weight y recolours
+// them.
 // Usage: node browser_test.mjs TANDEM SCENE ARTIFACT_DIR [REPLAY_HTML]
 import { chromium } from 'playwright-core';
 import { spawn } from 'node:child_process';
@@ -87,6 +89,36 @@ try {
     await replay.screenshot({ path: join(artifacts, 'replay.png') });
     check(rs > 0.02, `replay canvas looks blank (${(100 * rs).toFixed(1)} %)`);
     console.log(`replay: rendered from file://, ${(100 * rs).toFixed(1)} % non-background pixels`);
+
+    // the LS view: the HUD line, and x instead of y as the bodies' colour (legs x = 1 green,
+    // arms x = 0 white, where y = 1 paints them all blue)
+    await replay.click('#pause');  // hold one frame so the two pictures differ only in colour
+    await replay.waitForFunction(() => window.tandemState.characters.some((c) => c.ls),
+                                 null, { timeout: 10000 });
+    const hudText = await replay.textContent('#hud');
+    check(/LS \S+: \S+ (following the performer|not recognized|on its own clock) at/.test(hudText),
+          `no LS line in the HUD: ${JSON.stringify(hudText)}`);
+    check(await replay.isVisible('#colour'), 'no colour choice for a scene with an LS policy');
+    const bodyColours = () => replay.evaluate(() => {
+      const c = document.querySelector('#view canvas');
+      const g = document.createElement('canvas');
+      g.width = 160; g.height = 90;
+      g.getContext('2d').drawImage(c, 0, 0, g.width, g.height);
+      return Array.from(g.getContext('2d').getImageData(0, 0, g.width, g.height).data);
+    });
+    await replay.waitForTimeout(200);
+    const byY = await bodyColours();
+    await replay.selectOption('#colour', 'x');
+    await replay.waitForTimeout(300);
+    const byX = await bodyColours();
+    await replay.screenshot({ path: join(artifacts, 'replay_ls_x.png') });
+    let changed = 0;
+    for (let i = 0; i < byY.length; i += 4) {
+      if (Math.abs(byY[i] - byX[i]) + Math.abs(byY[i + 1] - byX[i + 1]) + Math.abs(byY[i + 2] - byX[i + 2]) > 24) changed++;
+    }
+    check(changed > 20, `colouring by x changed only ${changed} pixels`);
+    console.log(`replay: LS HUD "${hudText.split('\n').find((l) => l.startsWith('LS'))}", ` +
+                `colouring by x changed ${changed} pixels; screenshot in ${artifacts}/replay_ls_x.png`);
   }
   console.log('browser test: ok');
 } catch (e) {

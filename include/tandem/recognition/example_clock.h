@@ -163,6 +163,7 @@ class PhaseFollower {
   void Reset();
 
   const ExampleClock& clock() const { return clock_; }
+  const std::string& action() const { return action_.name; }  // the followed action
   const Recognition& last_recognition() const { return last_; }
   double clock_origin() const { return origin_; }
 

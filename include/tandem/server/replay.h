@@ -14,14 +14,17 @@
 
 #include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
+#include "tandem/server/state_json.h"
 
 namespace tandem::server {
 
 class ReplayRecorder {
  public:
   explicit ReplayRecorder(const control::Simulation& sim, double frame_rate = 60);
-  // The simulation's state now; `events` are those since the last frame.
-  void Record(const control::Simulation& sim, std::span<const control::SimulationEvent> events);
+  // The simulation's state now; `events` are those since the last frame. `ls` is empty or holds
+  // per character its LS policy's view now (nullptr for one without a policy).
+  void Record(const control::Simulation& sim, std::span<const control::SimulationEvent> events,
+              std::span<const LsView* const> ls = {});
   int num_frames() const { return static_cast<int>(frames_.size()); }
   // The page: viewer_dir's index.html with viewer.js and the frames inlined. Fails if the
   // viewer was not built (no files in viewer_dir).

@@ -21,6 +21,14 @@ struct LiveEvent {
   std::string detail;
 };
 
+// A character's LS policy at one instant (control/ls_policy.h, paper 1 section 3).
+struct LsView {
+  std::span<const double> x;  // (nbodies) LS weight of each body's joint: 1 the example, 0 q_rt
+  double example_time = 0;    // [s] where q_exp is in the example
+  std::string_view action;    // the example's action (empty when the scene names none)
+  int following = -1;         // the recognizer follows the performer (1) or not (0); -1: none
+};
+
 // One character at one instant.
 struct CharacterFrame {
   std::string_view name;
@@ -32,6 +40,7 @@ struct CharacterFrame {
   double error = 0;  // [m] mean tracking error
   bool live = false;
   std::int64_t performer_seq = -1;
+  const LsView* ls = nullptr;  // the character's LS policy, if it has one
 };
 
 // {"type":"scene",...}: the characters' bodies and the objects of `spec`.
