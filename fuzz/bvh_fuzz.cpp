@@ -7,15 +7,17 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <string_view>
 
+#include "check.h"
 #include "tandem/anim/motion.h"
 #include "tandem/io/bvh.h"
 
 namespace {
+
+using tandem::fuzz::Check;
+using tandem::fuzz::Fail;
 
 // Small limits keep every input fast; they are the reader's own documented guards.
 tandem::io::BvhReadOptions FuzzOptions() {
@@ -24,15 +26,6 @@ tandem::io::BvhReadOptions FuzzOptions() {
   options.max_joints = 512;
   options.max_frames = 100'000;
   return options;
-}
-
-[[noreturn]] void Fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "bvh_fuzz: property violated: %s\n%s\n", what, detail.c_str());
-  std::abort();
-}
-
-void Check(bool ok, const char* what, const std::string& detail = {}) {
-  if (!ok) Fail(what, detail);
 }
 
 // True if some joint lists two rotation channels of the same axis back to back: FormatBvh's one

@@ -9,27 +9,20 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <string_view>
 
+#include "check.h"
 #include "tandem/recognition/features.h"
 #include "tandem/recognition/model_json.h"
 #include "tandem/recognition/recognizer.h"
 
 namespace {
 
+using tandem::fuzz::Check;
+using tandem::fuzz::Fail;
+
 namespace rec = tandem::recognition;
-
-[[noreturn]] void Fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "model_fuzz: property violated: %s\n%s\n", what, detail.c_str());
-  std::abort();
-}
-
-void Check(bool ok, const char* what, const std::string& detail = {}) {
-  if (!ok) Fail(what, detail);
-}
 
 bool SameModel(const rec::RecognizerModel& a, const rec::RecognizerModel& b) {
   if (a.actions.size() != b.actions.size()) return false;

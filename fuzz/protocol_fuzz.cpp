@@ -8,34 +8,21 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <span>
 #include <string>
 #include <string_view>
 #include <variant>
 
+#include "check.h"
 #include "tandem/server/protocol.h"
 
 namespace {
 
+using tandem::fuzz::Check;
+using tandem::fuzz::Fail;
+using tandem::fuzz::Refused;
+
 namespace srv = tandem::server;
-
-[[noreturn]] void Fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "protocol_fuzz: property violated: %s\n%s\n", what, detail.c_str());
-  std::abort();
-}
-
-void Check(bool ok, const char* what, const std::string& detail = {}) {
-  if (!ok) Fail(what, detail);
-}
-
-template <class R>
-bool Refused(const R& result, const char* reader) {
-  if (result) return false;
-  Check(!result.error().why.empty(), reader, "an error without a reason");
-  return true;
-}
 
 void CheckFrame(const srv::PoseFrame& f, int joints, const char* reader) {
   Check(static_cast<int>(f.rotations.size()) == joints, reader, "joint count");

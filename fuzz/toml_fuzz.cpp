@@ -8,34 +8,20 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <string_view>
 
+#include "check.h"
 #include "tandem/io/body_mapping.h"
 #include "tandem/io/clip_sets.h"
 #include "tandem/io/scene.h"
 
 namespace {
 
+using tandem::fuzz::Check;
+using tandem::fuzz::Refused;
+
 namespace io = tandem::io;
-
-[[noreturn]] void Fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "toml_fuzz: property violated: %s\n%s\n", what, detail.c_str());
-  std::abort();
-}
-
-void Check(bool ok, const char* what, const std::string& detail = {}) {
-  if (!ok) Fail(what, detail);
-}
-
-template <class R>
-bool Refused(const R& result, const char* reader) {
-  if (result) return false;
-  Check(!result.error().why.empty(), reader, "an error without a reason");
-  return true;
-}
 
 void CheckSegments(const std::vector<io::ClipSegmentSpec>& segments, const char* reader) {
   for (const io::ClipSegmentSpec& s : segments) {

@@ -227,25 +227,25 @@ TEST(PerformCli, StreamsACaptureToServeAndReportsRoundTrips) {
   close(perform.out);
   close(perform.err);
 
-  Child stranger = Spawn({TANDEM_CLI_PATH, "perform", clip, "--server", address, "--character",
-                          "nobody", "--duration", "1"});
-  const std::string refused = ReadUntil(stranger.err, "\n", 30);
-  EXPECT_EQ(WaitExit(stranger.pid, 30), 1);
+  // perform as `character`, which must fail: its one line of stderr, after it exited with 1
+  const auto one_line_failure = [&](const std::string& character) {
+    Child c = Spawn({TANDEM_CLI_PATH, "perform", clip, "--server", address, "--character",
+                     character, "--duration", "1"});
+    const std::string err = ReadUntil(c.err, "\n", 30);
+    EXPECT_EQ(WaitExit(c.pid, 30), 1) << err;
+    close(c.out);
+    close(c.err);
+    return err;
+  };
+  const std::string refused = one_line_failure("nobody");
   EXPECT_NE(refused.find("refused"), std::string::npos) << refused;
   EXPECT_NE(refused.find("nobody"), std::string::npos) << refused;
-  close(stranger.out);
-  close(stranger.err);
 
   kill(server.pid, SIGTERM);
   EXPECT_EQ(WaitExit(server.pid, 10), 0);
   close(server.out);
   close(server.err);
 
-  Child nobody_home = Spawn({TANDEM_CLI_PATH, "perform", clip, "--server", address, "--character",
-                             "actor", "--duration", "1"});
-  const std::string unreachable = ReadUntil(nobody_home.err, "\n", 30);
-  EXPECT_EQ(WaitExit(nobody_home.pid, 30), 1);
+  const std::string unreachable = one_line_failure("actor");
   EXPECT_NE(unreachable.find("cannot connect"), std::string::npos) << unreachable;
-  close(nobody_home.out);
-  close(nobody_home.err);
 }
