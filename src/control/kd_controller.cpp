@@ -27,13 +27,13 @@ double Reach(const anim::Body& body) {
   return reach;
 }
 
+}  // namespace
+
 bool IsSupport(const physics::ContactSide& other, const physics::WorldSpec& spec) {
   if (other.kind == physics::ContactSide::Kind::kGround) return true;
   // standing on a box or hanging from a bar: a fixed object is ground too
   return other.kind == physics::ContactSide::Kind::kObject && !spec.objects[other.index].dynamic;
 }
-
-}  // namespace
 
 KdController::KdController(const anim::BodyModel& model, const KdParams& params)
     : model_(&model),

@@ -329,12 +329,7 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
       if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
       touching[self.body] = true;
       with[self.body] = other;
-      // a support as the KD rule counts one (kd_controller.cpp): the ground or a fixed object
-      if (other.kind == physics::ContactSide::Kind::kGround ||
-          (other.kind == physics::ContactSide::Kind::kObject &&
-           !spec_.objects[other.index].dynamic)) {
-        last_support_[c][self.body] = world_.time();
-      }
+      if (IsSupport(other, world_.spec())) last_support_[c][self.body] = world_.time();
     }
   }
   const auto name = [&](const physics::ContactSide& other) -> std::string {

@@ -113,4 +113,9 @@ class KdController {
   std::unique_ptr<bool[]> supports_;  // (nbodies); bool[] because spans of bool need one
 };
 
+// Whether a contact with `other` supports a body, as the support rule counts supports: the
+// ground, or a fixed object of `spec` (standing on a box, hanging from a bar). A dynamic object
+// (a thrown ball) or another character is not one.
+bool IsSupport(const physics::ContactSide& other, const physics::WorldSpec& spec);
+
 }  // namespace tandem::control
