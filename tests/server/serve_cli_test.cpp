@@ -72,6 +72,19 @@ int WaitExit(pid_t pid, double seconds) {
   return -2;  // did not exit in time
 }
 
+// The port a `tandem serve --port 0` child says it listens on, within `seconds`; 0 if it says
+// nothing of the kind, with what it printed (and its first line of stderr) in `printed`.
+int ListeningPort(const Child& c, double seconds, std::string& printed) {
+  printed = ReadUntil(c.out, "\n", seconds);
+  const std::string prefix = "listening on http://127.0.0.1:";
+  const auto at = printed.find(prefix);
+  if (at == std::string::npos) {
+    printed += ReadUntil(c.err, "\n", 1);
+    return 0;
+  }
+  return std::atoi(printed.c_str() + at + prefix.size());
+}
+
 std::string Scene() {
   return (tandem::testing::SourceDir() / "examples" / "ball_hit.toml").string();
 }
@@ -80,12 +93,9 @@ TEST(ServeCli, ListensOnAFreePortAndStopsOnSignals) {
   for (int sig : {SIGINT, SIGTERM}) {
     Child c = Spawn({TANDEM_CLI_PATH, "serve", Scene(), "--port", "0", "--quiet"});
     ASSERT_GT(c.pid, 0);
-    const std::string out = ReadUntil(c.out, "\n", 60);
-    const std::string prefix = "listening on http://127.0.0.1:";
-    const auto at = out.find(prefix);
-    ASSERT_NE(at, std::string::npos) << out << ReadUntil(c.err, "\n", 1);
-    const int port = std::atoi(out.c_str() + at + prefix.size());
-    EXPECT_GT(port, 0);
+    std::string out;
+    const int port = ListeningPort(c, 60, out);
+    ASSERT_GT(port, 0) << out;
 
     // a second server on that port: one clear line, exit 1
     Child second = Spawn({TANDEM_CLI_PATH, "serve", Scene(), "--port", std::to_string(port)});
@@ -133,12 +143,10 @@ double MeanSpacing(const std::string& model, bool steer, double from, double to)
   using nlohmann::json;
   Child c = Spawn({TANDEM_CLI_PATH, "serve", "--cipc", model, "--port", "0", "--quiet"});
   EXPECT_GT(c.pid, 0);
-  const std::string out = ReadUntil(c.out, "\n", 120);
-  const std::string prefix = "listening on http://127.0.0.1:";
-  const auto at = out.find(prefix);
-  EXPECT_NE(at, std::string::npos) << out << ReadUntil(c.err, "\n", 1);
-  if (at == std::string::npos) return NAN;
-  const int port = std::atoi(out.c_str() + at + prefix.size());
+  std::string out;
+  const int port = ListeningPort(c, 120, out);
+  EXPECT_GT(port, 0) << out;
+  if (port <= 0) return NAN;
   tandem::testing::WsClient viewer, control;
   EXPECT_TRUE(viewer.Connect(port, "/view"));
   EXPECT_TRUE(viewer.SendText(R"({"type":"hello","protocol":1,"client":"test"})"));
@@ -206,12 +214,10 @@ TEST(ServeCli, CipcSceneSteersThePair) {
 TEST(PerformCli, StreamsACaptureToServeAndReportsRoundTrips) {
   Child server = Spawn({TANDEM_CLI_PATH, "serve", Scene(), "--port", "0", "--quiet"});
   ASSERT_GT(server.pid, 0);
-  const std::string out = ReadUntil(server.out, "\n", 60);
-  const std::string prefix = "listening on http://127.0.0.1:";
-  const auto at = out.find(prefix);
-  ASSERT_NE(at, std::string::npos) << out << ReadUntil(server.err, "\n", 1);
-  const std::string address =
-      "ws://127.0.0.1:" + std::to_string(std::atoi(out.c_str() + at + prefix.size())) + "/perform";
+  std::string out;
+  const int port = ListeningPort(server, 60, out);
+  ASSERT_GT(port, 0) << out;
+  const std::string address = "ws://127.0.0.1:" + std::to_string(port) + "/perform";
   const std::string clip = (tandem::testing::SourceDir() / "examples" / "walk_wave.bvh").string();
 
   Child perform = Spawn({TANDEM_CLI_PATH, "perform", clip, "--server", address, "--character",
