@@ -35,6 +35,7 @@ int Serve(const ServeArgs& args) {
   control::SimulationSpec simulation;
   std::vector<Transform> placements;
   std::vector<std::optional<recognition::PhaseFollowerSpec>> ls_follow;
+  std::vector<std::optional<server::ScenePerformer>> scene_performers;
   std::shared_ptr<CipcDriver> driver;
   if (!args.cipc.empty()) {
     // the live CIPC scene: the two takes of the model, re-synthesized and steered
@@ -51,6 +52,16 @@ int Serve(const ServeArgs& args) {
     simulation = std::move(built->spec);
     placements = std::move(built->placements);
     ls_follow = std::move(built->ls_follow);
+    // until a performer connects, an LS character follows the scene's performer, composed with
+    // what its simulated body touches (as in `tandem run`)
+    for (std::size_t c = 0; c < built->ls_performers.size(); ++c) {
+      scene_performers.emplace_back();
+      if (built->ls_performers[c].num_frames == 0) continue;
+      scene_performers.back() =
+          server::ScenePerformer{.motion = std::move(built->ls_performers[c]),
+                                 .example_times = std::move(built->ls_example_times[c]),
+                                 .following = std::move(built->ls_followed[c])};
+    }
   }
 
   // SIGINT and SIGTERM are taken by this thread only (the server's threads inherit the mask)
@@ -63,6 +74,7 @@ int Serve(const ServeArgs& args) {
   server::ServerSpec spec{.simulation = std::move(simulation),
                           .placements = std::move(placements),
                           .ls_follow = std::move(ls_follow),
+                          .scene_performers = std::move(scene_performers),
                           .host = args.host,
                           .port = args.port,
                           .viewer_dir = args.viewer,

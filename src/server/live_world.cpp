@@ -20,14 +20,19 @@ constexpr std::size_t kMaxEvents = 256;    // between two publishes; older ones 
 
 Result<LiveWorld> LiveWorld::Create(
     control::SimulationSpec spec, std::vector<Transform> placements,
-    std::vector<std::optional<recognition::PhaseFollowerSpec>> follow) {
+    std::vector<std::optional<recognition::PhaseFollowerSpec>> follow,
+    std::vector<std::optional<ScenePerformer>> scene_performers) {
   if (!placements.empty() && placements.size() != spec.characters.size()) {
     return Error{"cannot start the live world", "placements", "one per character is needed"};
   }
   if (!follow.empty() && follow.size() != spec.characters.size()) {
     return Error{"cannot start the live world", "follow", "one per character is needed"};
   }
+  if (!scene_performers.empty() && scene_performers.size() != spec.characters.size()) {
+    return Error{"cannot start the live world", "scene_performers", "one per character is needed"};
+  }
   follow.resize(spec.characters.size());
+  scene_performers.resize(spec.characters.size());
   placements.resize(spec.characters.size(), Transform::Identity());
   // the projectile pool for throw commands, parked far from everything
   LiveWorld live;
@@ -72,8 +77,18 @@ Result<LiveWorld> LiveWorld::Create(
     }
     live.follow_[c].emplace(std::move(*follower));
   }
+  live.scene_performers_.resize(spec.characters.size());
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
     live.live_[c].frames.skeleton = spec.characters[c].motion.skeleton;
+    // a kinematic character's touches change nothing: it plays the motion composed up front
+    const control::CharacterSetup& setup = spec.characters[c];
+    ScenePerformer* scene = scene_performers[c] ? &*scene_performers[c] : nullptr;
+    if (!scene || !setup.ls || setup.controller == control::ControllerKind::kKinematic) continue;
+    if (!scene->following.empty() && scene->following.size() != scene->example_times.size()) {
+      return Error{"cannot start the live world", fmt::format("character '{}'", setup.name),
+                   "the scene performer needs one 'following' flag per example time"};
+    }
+    live.scene_performers_[c] = std::move(*scene);
   }
   if (auto st = live.Build(std::move(spec)); !st) return st.error();
   return live;
@@ -85,6 +100,17 @@ Status LiveWorld::Build(control::SimulationSpec spec) {
   if (!sim) return Error{"cannot start the live world", sim.error().where, sim.error().why};
   sim_.emplace(std::move(*sim));
   pushes_.clear();
+  // the scene performers composed from their first frame again, on this simulation
+  streams_.assign(num_characters(), std::nullopt);
+  for (int c = 0; c < num_characters(); ++c) {
+    if (!scene_performers_[c]) continue;
+    auto stream = control::LsStream::Create(*sim_, c, scene_performers_[c]->motion,
+                                            scene_performers_[c]->example_times);
+    if (!stream)
+      return Error{"cannot start the live world", stream.error().where, stream.error().why};
+    streams_[c].emplace(std::move(*stream));
+    streams_[c]->ComposeAhead(*sim_, time());
+  }
   for (int c = 0; c < num_characters(); ++c) {
     if (live_[c].frames.num_frames == 0) continue;
     UpdateTarget(c);
@@ -94,8 +120,17 @@ Status LiveWorld::Build(control::SimulationSpec spec) {
 }
 
 const control::LsFrame* LiveWorld::ls_frame(int c) const {
-  if (!ls_[c] || live_[c].frames.num_frames == 0) return nullptr;
-  return &ls_[c]->last();
+  if (!ls_[c]) return nullptr;
+  if (live_[c].frames.num_frames > 0) return &ls_[c]->last();
+  const int f = scene_frame(c);
+  return f >= 0 ? &streams_[c]->frames()[f] : nullptr;
+}
+
+int LiveWorld::scene_frame(int c) const {
+  if (!streams_[c] || live_[c].frames.num_frames > 0 || streams_[c]->frames().empty()) return -1;
+  const double rate = spec().characters[c].motion.frame_rate;
+  const int f = static_cast<int>(std::floor(sim_->MotionTime(c, time()) * rate + 1e-9));
+  return std::clamp(f, 0, static_cast<int>(streams_[c]->frames().size()) - 1);
 }
 
 int LiveWorld::FindCharacter(const std::string& name) const {
@@ -271,6 +306,12 @@ void LiveWorld::Step() {
   // pushes in progress: loads before the controllers' own, all summed by the world
   std::erase_if(pushes_, [&](const Push& p) { return p.until <= time(); });
   for (const Push& p : pushes_) sim_->world().ApplyBodyForce(p.character, p.body, p.force);
+  // an undriven LS character's frames, composed with what its body touches as it reaches them
+  for (int c = 0; c < num_characters(); ++c) {
+    if (streams_[c] && live_[c].frames.num_frames == 0) {
+      streams_[c]->ComposeAhead(*sim_, time() + spec().timestep);
+    }
+  }
   sim_->Step();
   for (control::SimulationEvent& e : sim_->TakeEvents()) {
     events_.push_back({std::move(e.kind), e.time, std::move(e.character), std::move(e.detail)});
@@ -294,10 +335,18 @@ std::string LiveWorld::StateJson(double realtime_factor, bool paused, std::uint6
     const control::LsFrame* ls = ls_frame(c);
     if (ls) {
       for (const anim::Body& b : setup.body.bodies) body_x[c].push_back(ls->x[b.joint]);
+      // before a live frame, the scene performer's frame, followed as `tandem run` records it
+      const int scene = scene_frame(c);
+      const std::vector<std::uint8_t>* scene_following =
+          scene >= 0 ? &scene_performers_[c]->following : nullptr;
+      int following = follow_[c] ? int{follow_[c]->clock().following()} : -1;
+      if (scene_following) {
+        following = scene_following->empty() ? -1 : int{(*scene_following)[scene] != 0};
+      }
       views[c] = LsView{.x = body_x[c],
                         .example_time = ls->example_time,
                         .action = follow_[c] ? std::string_view(follow_[c]->action()) : "",
-                        .following = follow_[c] ? int{follow_[c]->clock().following()} : -1};
+                        .following = following};
     }
     frames.push_back(CharacterFrame{.name = setup.name,
                                     .body = &setup.body,

@@ -768,7 +768,8 @@ Result<Server> Server::Start(ServerSpec spec) {
     return Error{"cannot start the server", "port", fmt::format("{} is not a port", spec.port)};
   }
   auto impl = std::make_shared<Impl>();
-  auto live = LiveWorld::Create(spec.simulation, spec.placements, spec.ls_follow);
+  auto live = LiveWorld::Create(spec.simulation, spec.placements, spec.ls_follow,
+                                std::move(spec.scene_performers));
   if (!live) return live.error();
   impl->live.emplace(std::move(*live));
   impl->spec = std::move(spec);

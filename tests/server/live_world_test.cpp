@@ -289,6 +289,71 @@ TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
   EXPECT_LT(landed_root_example, 0.05);
 }
 
+// The same character before any performer connects (`tandem serve examples/hang_letgo.toml`
+// with no one streaming): the scene's walker drives it, composed as the simulation reaches each
+// frame with what the body touches (ScenePerformer, control::LsStream). Without that the
+// world played the motion composed up front, where the landed feet were never touching, so the
+// legs kept following the hanging example (x = 1) on the floor.
+TEST(LiveWorld, UndrivenLsCharacterLandsOnTheFeetItTouchesWith) {
+  control::SimulationSpec spec = testing::WalkSpec(1);
+  control::CharacterSetup& setup = spec.characters[0];
+  const Vec3 bar(0, 0, 2.24);
+  const double let_go = 0.5;  // [s]
+  setup.ls = HangingFrom(setup, bar);
+  setup.controller = control::ControllerKind::kKd;
+  const int hand = setup.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  const int knee = setup.body.body(anim::Segment::kShankLeft).joint;
+  setup.grips.push_back({.body = hand, .target_w = bar, .end = let_go});
+  // as scene setup makes it: the scene motion composed up front (the start state), the
+  // performer's motion kept to compose from again
+  auto policy = control::CreateLsPolicy(setup);
+  ASSERT_TRUE(policy) << policy.error().message();
+  const anim::Motion performer = setup.motion;
+  setup.motion = control::ApplyLsPolicy(*policy, setup.motion);
+  const control::SimulationSpec upfront = spec;
+  std::vector<std::optional<ScenePerformer>> scene(1);
+  scene[0] = ScenePerformer{.motion = performer};
+  auto live = LiveWorld::Create(std::move(spec), {}, {}, std::move(scene));
+  ASSERT_TRUE(live) << live.error().message();
+  auto old = LiveWorld::Create(upfront);
+  ASSERT_TRUE(old) << old.error().message();
+  EXPECT_EQ(old->ls_frame(0), nullptr);
+  double hanging_root = 0, lowest_root = 1e9;
+  std::vector<double> touching_x;  // x on the left leg at the steps its foot touches, landed
+  while (live->time() < 2.5) {
+    live->Step();
+    old->Step();
+    const control::LsFrame* lf = live->ls_frame(0);
+    ASSERT_NE(lf, nullptr) << live->time();
+    ASSERT_EQ(lf->touching.size(), 5u);
+    const double root = live->simulation().metrics(0).root_height;
+    if (live->time() < let_go) {
+      EXPECT_EQ(lf->x[knee], 1.0) << live->time();
+      hanging_root = root;
+    } else {
+      lowest_root = std::min(lowest_root, root);
+    }
+    if (live->time() > 1.5) {
+      // the walker's foot swings free too: x rises over each swing and falls once it touches
+      if (lf->touching[3]) touching_x.push_back(lf->x[knee]);
+    }
+  }
+  // the state message tells the viewer the same policy
+  const auto state = nlohmann::json::parse(live->StateJson(1, false, 0));
+  const auto& ls = state["characters"][0]["ls"];
+  ASSERT_TRUE(ls.is_object()) << state.dump();
+  EXPECT_EQ(ls["following"], nullptr);
+  const testing::ErrorSpread x = testing::SpreadOf(touching_x);
+  RecordProperty("touching_leg_x_median", std::to_string(x.median));
+  RecordProperty("pelvis_drop_m", std::to_string(hanging_root - lowest_root));
+  RecordProperty("pelvis_end_m", std::to_string(live->simulation().metrics(0).root_height));
+  RecordProperty("upfront_pelvis_end_m", std::to_string(old->simulation().metrics(0).root_height));
+  EXPECT_GT(touching_x.size(), 100u) << "the landed foot is not touching";
+  EXPECT_LT(x.median, 0.05) << "the landed leg still follows the example";
+  EXPECT_GT(hanging_root - lowest_root, 0.2) << "the body did not drop";
+  EXPECT_FALSE(live->simulation().metrics(0).has_fallen);
+}
+
 // Issue 5: a recognizer following the live performer drives q_exp. The character's example is
 // a shared Bandai take raising the right hand; the performer streams the same take 1.4 times as
 // fast. While the clock follows, the policy's example time is where the performer is in it.

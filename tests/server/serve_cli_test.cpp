@@ -206,6 +206,59 @@ TEST(ServeCli, CipcSceneSteersThePair) {
   fs::remove_all(dir);
 }
 
+// Issue 5: with no performer connected, `tandem serve examples/hang_letgo.toml` plays the
+// scene's performer through the LS policy with what the simulated body touches (as `tandem run`
+// does): after letting go, the body lands standing and its landed legs stop following the hanging
+// example (x = 0). Stepped from paused, so the 4.5 s take a fraction of that.
+TEST(ServeCli, UndrivenLsCharacterLandsOnTheFeetItTouchesWith) {
+  using namespace std::chrono_literals;
+  using nlohmann::json;
+  const std::string scene =
+      (tandem::testing::SourceDir() / "examples" / "hang_letgo.toml").string();
+  Child c = Spawn({TANDEM_CLI_PATH, "serve", scene, "--port", "0", "--paused", "--quiet"});
+  ASSERT_GT(c.pid, 0);
+  std::string out;
+  const int port = ListeningPort(c, 120, out);
+  ASSERT_GT(port, 0) << out;
+  tandem::testing::WsClient viewer, control;
+  ASSERT_TRUE(viewer.Connect(port, "/view"));
+  ASSERT_TRUE(viewer.SendText(R"({"type":"hello","protocol":1,"client":"test"})"));
+  ASSERT_TRUE(control.Connect(port, "/control"));
+  ASSERT_TRUE(control.SendText(R"({"type":"hello","protocol":1})"));
+  // the figures of the latest state at or after `until` [s] of simulated time, stepping there
+  double x_max = 0, pelvis = 0, now = 0;
+  const auto step_to = [&](double until) {
+    const long steps = std::lround((until - now) / 0.001);  // the scene's timestep
+    now = until;
+    EXPECT_TRUE(control.SendText(R"({"type":"step","steps":)" + std::to_string(steps) + "}"));
+    for (int i = 0; i < 10000; ++i) {
+      const auto m = viewer.ReadUntil("\"state\"", 5000ms);
+      if (!m) break;
+      const json state = json::parse(*m);
+      if (state["time"].get<double>() < until - 1e-6) continue;
+      const json& ch = state["characters"][0];
+      if (!ch.contains("ls")) return false;
+      x_max = 0;
+      for (const json& x : ch["ls"]["x"]) x_max = std::max(x_max, x.get<double>());
+      pelvis = ch["bodies"][2].get<double>();
+      return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(step_to(3.0)) << "no LS figures while hanging";
+  EXPECT_GT(x_max, 0.95) << "the hanging legs do not follow the example";
+  EXPECT_GT(pelvis, 1.2) << "not hanging";
+  ASSERT_TRUE(step_to(4.5)) << "no LS figures after landing";
+  RecordProperty("landed_x_max", std::to_string(x_max));
+  RecordProperty("landed_pelvis_m", std::to_string(pelvis));
+  EXPECT_LT(x_max, 0.05) << "the landed legs still follow the example";
+  EXPECT_GT(pelvis, 0.8) << "the body did not land standing";
+  kill(c.pid, SIGTERM);
+  EXPECT_EQ(WaitExit(c.pid, 10), 0);
+  close(c.out);
+  close(c.err);
+}
+
 }  // namespace
 
 // `tandem perform` streams a capture to `tandem serve` as a live performer: the report counts

@@ -18,11 +18,13 @@
 #include <string>
 #include <vector>
 
+#include "tandem/control/ls_stream.h"
 #include "tandem/control/simulation.h"
 #include "tandem/core/error.h"
 #include "tandem/physics/world.h"
 #include "tandem/recognition/example_clock.h"
 #include "tandem/server/protocol.h"
+#include "tandem/server/scene_performer.h"
 #include "tandem/server/state_json.h"
 
 namespace tandem::server {
@@ -37,9 +39,12 @@ class LiveWorld {
   // (the scene's yaw and offset with the capture's floor lowered to z = 0; see docs/protocol.md).
   // `follow` is empty or (ncharacters): for an LS character, a recognizer that follows its
   // performer and gives q_exp's time (unset: the example's own clock, the simulation's time).
+  // `scene_performers` is empty or (ncharacters): for a dynamic LS character, what drives it
+  // until a live performer does (unset, or a kinematic character: its scene motion as given).
   static Result<LiveWorld> Create(
       control::SimulationSpec spec, std::vector<Transform> placements = {},
-      std::vector<std::optional<recognition::PhaseFollowerSpec>> follow = {});
+      std::vector<std::optional<recognition::PhaseFollowerSpec>> follow = {},
+      std::vector<std::optional<ScenePerformer>> scene_performers = {});
 
   int num_characters() const { return sim_->num_characters(); }
   // The scene with the server's projectiles added to its objects.
@@ -60,7 +65,8 @@ class LiveWorld {
   // A character with an LS policy (CharacterSetup::ls): each performer frame is q_rt, and the
   // target is the composed and repaired pose (control/ls_policy.h), the effectors the simulated
   // character touches a support with constrained for it (Simulation::touching_support). What the
-  // last frame's policy did, or null for a character without one or before its first frame.
+  // last frame's policy did (before any live frame, that of the scene performer's frame played
+  // now), or null for a character without one or before its first frame.
   const control::LsFrame* ls_frame(int character) const;
   // The recognizer following a character's performer (q_exp's time), or null for a character
   // without one.
@@ -94,6 +100,8 @@ class LiveWorld {
   LiveWorld() = default;
   Status Build(control::SimulationSpec spec);
   void UpdateTarget(int character);
+  // The scene performer's frame played now while no live frame has arrived, else -1.
+  int scene_frame(int character) const;
   int FindBody(int character, const std::string& name, Error& error) const;
 
   struct Live {
@@ -113,7 +121,11 @@ class LiveWorld {
   std::vector<Live> live_;
   std::vector<std::optional<control::LsPolicy>> ls_;               // (ncharacters)
   std::vector<std::optional<recognition::PhaseFollower>> follow_;  // (ncharacters)
-  std::optional<physics::KinematicState> live_target_;             // scratch for UpdateTarget
+  std::vector<std::optional<ScenePerformer>> scene_performers_;    // (ncharacters)
+  // (ncharacters) composing a scene performer's frames into the simulation's motion; rebuilt
+  // with the simulation, used while no live frame has arrived
+  std::vector<std::optional<control::LsStream>> streams_;
+  std::optional<physics::KinematicState> live_target_;  // scratch for UpdateTarget
   std::vector<std::uint8_t> touching_;  // scratch: an LS character's effectors touching
   std::vector<Push> pushes_;
   std::vector<LiveEvent> events_;

@@ -29,6 +29,7 @@
 #include "tandem/core/math.h"
 #include "tandem/recognition/example_clock.h"
 #include "tandem/server/protocol.h"
+#include "tandem/server/scene_performer.h"
 
 namespace tandem::server {
 
@@ -53,6 +54,9 @@ struct ServerSpec {
   std::vector<Transform> placements;  // empty or (ncharacters), see LiveWorld::Create
   // empty or (ncharacters): recognizers driving LS characters' q_exp, see LiveWorld::Create
   std::vector<std::optional<recognition::PhaseFollowerSpec>> ls_follow;
+  // empty or (ncharacters): what drives dynamic LS characters no performer drives, see
+  // LiveWorld::Create
+  std::vector<std::optional<ScenePerformer>> scene_performers;
   std::string host = "127.0.0.1";    // the address to bind; loopback unless asked otherwise
   int port = 8080;                   // 0: the system picks a free port (see Server::port)
   std::filesystem::path viewer_dir;  // files served over HTTP; empty: no viewer
