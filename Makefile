@@ -35,16 +35,17 @@ test: deps
 	$(MAKE) --no-print-directory fuzz
 
 # libFuzzer for a bounded time (FUZZ_SECONDS each) on the readers of user files: BVH, recognizer
-# models (JSON), the TOML files (scenes, ACTIONS.toml, TEST.toml, body mappings) and the live
-# server's messages; any crash, leak, sanitizer report or property violation fails.
+# models (JSON), the TOML files (scenes, ACTIONS.toml, TEST.toml, body mappings), the live
+# server's messages and CIPC models (JSON); any crash, leak, sanitizer report or property violation fails.
 fuzz: deps
 	CXX=clang++ cmake -S . -B $(FUZZ_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DTANDEM_BUILD_TESTS=OFF -DTANDEM_BUILD_FUZZERS=ON
-	cmake --build $(FUZZ_DIR) -j $(JOBS) --target bvh_fuzz model_fuzz toml_fuzz protocol_fuzz
+	cmake --build $(FUZZ_DIR) -j $(JOBS) --target bvh_fuzz model_fuzz toml_fuzz protocol_fuzz cipc_fuzz
 	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/bvh_fuzz $(FUZZ_SECONDS)
 	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/model_fuzz $(FUZZ_SECONDS)
 	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/toml_fuzz $(FUZZ_SECONDS)
 	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/protocol_fuzz $(FUZZ_SECONDS)
+	bash fuzz/run.sh $(FUZZ_DIR)/fuzz/cipc_fuzz $(FUZZ_SECONDS)
 
 bench: deps
 	cmake -S . -B $(BENCH_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTANDEM_BUILD_TESTS=OFF \

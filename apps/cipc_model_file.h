@@ -1,4 +1,5 @@
-// model.json of `tandem cipc analyze`, read back by `tandem cipc synth` (docs/cipc.md).
+// model.json of `tandem cipc analyze` with its takes, read back by `tandem cipc synth` and
+// `tandem serve --cipc` (docs/cipc.md).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -8,24 +9,14 @@
 
 #include "commands.h"
 #include "tandem/cipc/capture.h"
+#include "tandem/cipc/model_file.h"
 #include "tandem/cipc/synth.h"
 #include "tandem/io/bvh.h"
 
 namespace tandem::apps {
 
-// 2: linear pendulum dynamics, start_state, lqr_weights and absolute take_paths (synthesis).
-// Version 1 files simulated the exact pendulum and cannot be replayed by this version.
-inline constexpr int kCipcModelVersion = 2;
-
-// What synthesis reads from model.json.
-struct ModelFile {
-  cipc::CipcReference reference;  // without the captured distance (that comes from the takes)
-  std::array<std::string, 2> take_names;
-  std::array<std::string, 2> take_paths;  // absolute, as analyze wrote them ("" if absent)
-  double total_mass = 70;
-  std::array<std::vector<cipc::Vec2>, 2> captured_com;
-  std::array<std::vector<cipc::Vec2>, 2> pendulum_com;
-};
+// What synthesis reads from model.json (tandem/cipc/model_file.h).
+using ModelFile = cipc::CipcModelFile;
 
 // A model with its two takes, checked against each other: what `tandem cipc synth` and
 // `tandem serve --cipc` start from.

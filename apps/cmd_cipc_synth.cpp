@@ -42,152 +42,11 @@ struct SynthArgs {
   bool quiet = false;
 };
 
-Error ModelError(const std::string& file, const std::string& where, const std::string& why) {
-  return Error{.what = "cannot read the CIPC model", .where = file + ": " + where, .why = why};
-}
-
+// model.json read and parsed (cipc::CipcModelFromJson); errors name the file and key
 Result<ModelFile> ReadModelFile(const std::string& path) {
   auto text = io::ReadFile(path, std::size_t{1} << 30);
   if (!text) return text.error();
-  const json j = json::parse(*text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) {
-    return ModelError(path, "(file)", "not a JSON object");
-  }
-  // not json::value("format", ...), which throws (uncaught here) when "format" is not a string
-  if (!j.contains("format") || j["format"] != "tandem-cipc-model") {
-    return ModelError(path, "format",
-                      "is not \"tandem-cipc-model\" (written by tandem cipc analyze?)");
-  }
-  if (!j.contains("version") || !j["version"].is_number_integer()) {
-    return ModelError(path, "version", "missing or not an integer");
-  }
-  const int version = j["version"].get<int>();
-  if (version != kCipcModelVersion) {
-    return ModelError(
-        path, "version",
-        fmt::format("is {}, this tandem reads version {}{}", version, kCipcModelVersion,
-                    version < kCipcModelVersion
-                        ? " (older files simulate the exact pendulum and have no "
-                          "start state); re-run tandem cipc analyze"
-                        : ""));
-  }
-  ModelFile m;
-  std::string where;  // the key being read, for the error
-  try {
-    where = "frame_rate_hz";
-    m.reference.frame_rate = j.at("frame_rate_hz").get<double>();
-    where = "num_frames";
-    // an integer first: get<int> of 1e10 is undefined behaviour
-    const json& frames = j.at("num_frames");
-    const bool integer = frames.is_number_integer() && frames.get<std::int64_t>() >= 2 &&
-                         frames.get<std::int64_t>() <= std::numeric_limits<int>::max();
-    const int n = integer ? frames.get<int>() : 0;
-    if (!(m.reference.frame_rate > 0) || n < 2) {
-      return ModelError(path, "frame_rate_hz / num_frames", "must be > 0 and >= 2");
-    }
-    where = "total_mass_kg";
-    m.total_mass = j.at("total_mass_kg").get<double>();
-    where = "takes";
-    m.take_names = j.at("takes").get<std::array<std::string, 2>>();
-    where = "take_paths";
-    m.take_paths = j.at("take_paths").get<std::array<std::string, 2>>();
-    where = "dynamics";
-    const std::string dynamics = j.at("dynamics").get<std::string>();
-    cipc::CipcSpec spec;
-    if (dynamics == "linear") {
-      spec.dynamics = cipc::PendulumDynamics::kLinear;
-    } else if (dynamics == "exact") {
-      spec.dynamics = cipc::PendulumDynamics::kExact;
-    } else {
-      return ModelError(path, "dynamics",
-                        fmt::format("\"{}\" is not \"linear\" or \"exact\"", dynamics));
-    }
-    for (int c = 0; c < 2; ++c) {
-      where = fmt::format("pendulums[{}]", c);
-      const json& p = j.at("pendulums").at(c);
-      spec.pendulums[c] = {.cart_mass = p.at("cart_mass_kg").get<double>(),
-                           .pendulum_mass = p.at("pendulum_mass_kg").get<double>(),
-                           .length = p.at("length_m").get<double>(),
-                           .gravity = p.at("gravity_m_s2").get<double>()};
-    }
-    where = "lqr_weights";
-    const json& w = j.at("lqr_weights");
-    spec.weights = {.velocity = w.at("velocity").get<double>(),
-                    .mass_velocity = w.at("mass_velocity").get<double>(),
-                    .angle = w.at("angle").get<double>(),
-                    .angular_velocity = w.at("angular_velocity").get<double>(),
-                    .force = w.at("force").get<double>()};
-    where = "gains";
-    const json& g = j.at("gains");
-    spec.gains = {.distance = g.at("k1_distance_1_s").get<double>(),
-                  .angular = g.at("k3_angular_m").get<double>(),
-                  .min_radius = g.at("min_radius_m").get<double>(),
-                  .max_speed = g.at("max_speed_m_s").get<double>()};
-    auto model = cipc::MakeCipcModel(spec);
-    if (!model) return ModelError(path, model.error().where, model.error().why);
-    m.reference.model = *model;
-    for (int c = 0; c < 2; ++c) {
-      where = fmt::format("pendulums[{}].lqr_gain", c);
-      const auto k = j.at("pendulums").at(c).at("lqr_gain").get<std::array<double, 3>>();
-      for (int i = 0; i < 3; ++i) {
-        const double ours = model->balance[c].k(i);
-        if (std::abs(k[i] - ours) > 1e-6 * std::max(1.0, std::abs(ours))) {
-          return ModelError(path, where,
-                            fmt::format("({}, {}, {}) is not the LQR gain of the file's pendulum "
-                                        "and weights ({:.6g}, {:.6g}, {:.6g}): edited by hand?",
-                                        k[0], k[1], k[2], model->balance[c].k(0),
-                                        model->balance[c].k(1), model->balance[c].k(2)));
-        }
-      }
-    }
-    where = "start_state";
-    for (int c = 0; c < 2; ++c) {
-      for (int a = 0; a < 2; ++a) {
-        where = fmt::format("start_state[{}][{}]", c, a);
-        const auto s = j.at("start_state").at(c).at(a).get<std::array<double, 4>>();
-        m.reference.start.pendulums[c].axes[a] = {
-            .position = s[0], .velocity = s[1], .angle = s[2], .angular_velocity = s[3]};
-      }
-    }
-    const json& keys = j.at("keyframes");
-    if (!keys.is_array() || keys.empty()) {
-      return ModelError(path, "keyframes", "must be a non-empty array");
-    }
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      where = fmt::format("keyframes[{}]", i);
-      cipc::CipcKeyframe k;
-      k.time = keys[i].at("time_s").get<double>();
-      for (int c = 0; c < 2; ++c) {
-        const json& p = keys[i].at("characters").at(c);
-        k.params[c] = {
-            .desired_distance = p.at("desired_distance_m").get<double>(),
-            .desired_angular_velocity = p.at("desired_angular_velocity_rad_s").get<double>(),
-            .feedforward_forward = p.at("feedforward_forward_m_s").get<double>(),
-            .feedforward_lateral = p.at("feedforward_lateral_m_s").get<double>()};
-      }
-      if (!m.reference.keyframes.empty() && !(k.time > m.reference.keyframes.back().time)) {
-        return ModelError(path, where + ".time_s", "keyframe times must increase");
-      }
-      m.reference.keyframes.push_back(k);
-    }
-    for (int c = 0; c < 2; ++c) {
-      where = fmt::format("reference[{}]", c);
-      const json& r = j.at("reference").at(c);
-      for (const char* key : {"captured_com_m", "pendulum_com_m"}) {
-        where = fmt::format("reference[{}].{}", c, key);
-        const auto points = r.at(key).get<std::vector<std::array<double, 2>>>();
-        if (static_cast<int>(points.size()) != n) {
-          return ModelError(path, where,
-                            fmt::format("has {} points, num_frames is {}", points.size(), n));
-        }
-        auto& out = std::string(key) == "captured_com_m" ? m.captured_com[c] : m.pendulum_com[c];
-        for (const auto& p : points) out.emplace_back(p[0], p[1]);
-      }
-    }
-  } catch (const json::exception& e) {
-    return ModelError(path, where, fmt::format("missing or of the wrong type ({})", e.what()));
-  }
-  return m;
+  return cipc::CipcModelFromJson(*text, path);
 }
 
 // The take files: --takes, else the absolute paths in the model, else the names relative to the
@@ -425,12 +284,14 @@ int RunSynth(const SynthArgs& args) {
   }
   if (progress) std::fprintf(stderr, "\n");
   if (!(replay_error < 1e-4)) {
-    return Fail(ModelError(args.model, "reference",
-                           fmt::format("the pendulum COMs do not follow from the keyframes and the "
-                                       "start state (off by {:.3g} m); the file was edited or "
-                                       "written by another version",
-                                       replay_error))
-                    .message());
+    return Fail(
+        Error{.what = "cannot read the CIPC model",
+              .where = args.model + ": reference",
+              .why = fmt::format("the pendulum COMs do not follow from the keyframes and the "
+                                 "start state (off by {:.3g} m); the file was edited or "
+                                 "written by another version",
+                                 replay_error)}
+            .message());
   }
 
   std::error_code ec;

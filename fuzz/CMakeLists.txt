@@ -35,6 +35,13 @@ target_link_libraries(toml_fuzz PRIVATE tandem::io tandem::core tandem_build_fla
 target_compile_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 
+# cipc_fuzz: CipcModelFromJson on arbitrary bytes; a model that reads must hold the reader's
+# promises and plan a few frames.
+add_executable(cipc_fuzz cipc_fuzz.cpp)
+target_link_libraries(cipc_fuzz PRIVATE tandem::cipc tandem::core tandem_build_flags)
+target_compile_options(cipc_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_options(cipc_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+
 # protocol_fuzz: the live server's message readers (pose frames binary and JSON, hellos, control
 # commands) on arbitrary bytes. protocol.cpp is pure (core, fmt and nlohmann only) and is compiled
 # in directly: linking tandem::server would pull MuJoCo and Beast into the fuzz build.

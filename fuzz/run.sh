@@ -9,6 +9,7 @@
 #   toml_fuzz      fuzz/seeds/toml/* and every TOML file in examples/ (scenes, ACTIONS.toml,
 #                  TEST.toml, body mappings); dictionary fuzz/toml.dict
 #   protocol_fuzz  fuzz/seeds/protocol/*: a binary pose frame, JSON frames, hellos, commands
+#   cipc_fuzz      fuzz/seeds/cipc/*: an authored 12-frame CIPC model (two partners turning)
 # New inputs go to a work corpus beside the binary (in the build tree), kept between runs. Exits
 # non-zero on any crash, hang, leak, sanitizer report or property violation, and says where the
 # reproducer is (TANDEM_FUZZ_ARTIFACTS, default /tmp/fuzz-crashes/).
@@ -82,9 +83,12 @@ case "$kind" in
   protocol)
     cp "$here"/seeds/protocol/* "$seeds"/
     ;;
+  cipc)
+    cp "$here"/seeds/cipc/* "$seeds"/
+    ;;
   *)
-    echo "fuzz: no seeds for $binary (expected bvh_fuzz, model_fuzz, toml_fuzz or" \
-         "protocol_fuzz)" >&2
+    echo "fuzz: no seeds for $binary (expected bvh_fuzz, model_fuzz, toml_fuzz," \
+         "protocol_fuzz or cipc_fuzz)" >&2
     exit 2
     ;;
 esac

@@ -50,8 +50,8 @@ tandem_add_test(models_test SOURCES models/cart_pendulum_test.cpp models/lqr_tes
   LIBS tandem::models)
 
 tandem_add_test(cipc_test SOURCES cipc/cipc_test.cpp cipc/capture_test.cpp cipc/fit_test.cpp
-          cipc/synth_test.cpp cipc/motion_map_test.cpp
-  LIBS tandem::cipc tandem::io)
+          cipc/synth_test.cpp cipc/motion_map_test.cpp cipc/model_file_test.cpp
+  LIBS tandem::cipc tandem::io nlohmann_json::nlohmann_json)
 
 tandem_add_test(cipc_cli_test SOURCES apps/cipc_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(cipc_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")

@@ -238,7 +238,8 @@ TEST_F(CipcSynthCliTest, BadModelFiles) {
                         [](nlohmann::json& j) {
                           j["keyframes"][4]["characters"][1].erase("desired_distance_m");
                         })),
-      "nokeys.json: keyframes[4]: cannot read the CIPC model: missing or of the wrong type");
+      "nokeys.json: keyframes[4].characters[1].desired_distance_m: cannot read the CIPC model: "
+      "missing or of the wrong type");
   ExpectOneLineError(
       synth(EditedModel("gain.json",
                         [](nlohmann::json& j) { j["pendulums"][0]["lqr_gain"][1] = 5.0; })),
