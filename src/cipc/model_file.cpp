@@ -22,15 +22,12 @@ class Reader {
                  .where = fmt::format("{}: {}", source_, where),
                  .why = why};
   }
-  // A finite number at `key` of `j`, named `where` in errors; throws json's errors (caught by
-  // the caller, which names `where_`), or a Refusal for inf / nan (1e400 does not parse).
-  double Number(const json& j, const char* key, const std::string& where) {
-    where_ = where;
-    const json& v = j.at(key);
-    if (!v.is_number()) throw Refusal{where, "must be a number"};
-    const double x = v.get<double>();
-    if (!std::isfinite(x)) throw Refusal{where, "must be finite"};
-    return x;
+  // The number at `key` of `object`, whose own key is `parent` ("" for the file's top level);
+  // throws json's errors for a missing key or a non-object (the caller names where()), a
+  // Refusal for another type. A parsed JSON number is finite (1e400 does not parse).
+  double Field(const json& object, const char* key, const std::string& parent) {
+    const std::string where = parent.empty() ? key : parent + "." + key;
+    return Number(At(object, key, where), where);
   }
   double Number(const json& v, const std::string& where) {
     where_ = where;
@@ -197,7 +194,7 @@ Result<CipcModelFile> CipcModelFromJson(std::string_view text, std::string_view 
   }
   CipcModelFile m;
   try {
-    m.reference.frame_rate = r.Number(j, "frame_rate_hz", "frame_rate_hz");
+    m.reference.frame_rate = r.Field(j, "frame_rate_hz", "");
     // an integer in range first: get<int> of 1e10 is undefined behaviour
     const json& frames = r.At(j, "num_frames", "num_frames");
     const bool integer =
@@ -206,7 +203,7 @@ Result<CipcModelFile> CipcModelFromJson(std::string_view text, std::string_view 
     if (!(m.reference.frame_rate > 0) || n < 2) {
       return r.Fail("frame_rate_hz / num_frames", "must be > 0 and an integer >= 2");
     }
-    m.total_mass = r.Number(j, "total_mass_kg", "total_mass_kg");
+    m.total_mass = r.Field(j, "total_mass_kg", "");
     if (!(m.total_mass > 0)) return r.Fail("total_mass_kg", "must be > 0");
     for (const char* key : {"takes", "take_paths"}) {
       const json& names = r.At(j, key, key);
@@ -229,31 +226,23 @@ Result<CipcModelFile> CipcModelFromJson(std::string_view text, std::string_view 
     }
     for (int c = 0; c < 2; ++c) {
       const json& p = pendulums[c];
-      const auto at = [&](const char* key) {
-        return r.Number(p, key, fmt::format("pendulums[{}].{}", c, key));
-      };
-      spec.pendulums[c] = {.cart_mass = at("cart_mass_kg"),
-                           .pendulum_mass = at("pendulum_mass_kg"),
-                           .length = at("length_m"),
-                           .gravity = at("gravity_m_s2")};
+      const std::string at = fmt::format("pendulums[{}]", c);
+      spec.pendulums[c] = {.cart_mass = r.Field(p, "cart_mass_kg", at),
+                           .pendulum_mass = r.Field(p, "pendulum_mass_kg", at),
+                           .length = r.Field(p, "length_m", at),
+                           .gravity = r.Field(p, "gravity_m_s2", at)};
     }
     const json& w = r.At(j, "lqr_weights", "lqr_weights");
-    const auto weight = [&](const char* key) {
-      return r.Number(w, key, fmt::format("lqr_weights.{}", key));
-    };
-    spec.weights = {.velocity = weight("velocity"),
-                    .mass_velocity = weight("mass_velocity"),
-                    .angle = weight("angle"),
-                    .angular_velocity = weight("angular_velocity"),
-                    .force = weight("force")};
+    spec.weights = {.velocity = r.Field(w, "velocity", "lqr_weights"),
+                    .mass_velocity = r.Field(w, "mass_velocity", "lqr_weights"),
+                    .angle = r.Field(w, "angle", "lqr_weights"),
+                    .angular_velocity = r.Field(w, "angular_velocity", "lqr_weights"),
+                    .force = r.Field(w, "force", "lqr_weights")};
     const json& g = r.At(j, "gains", "gains");
-    const auto gain = [&](const char* key) {
-      return r.Number(g, key, fmt::format("gains.{}", key));
-    };
-    spec.gains = {.distance = gain("k1_distance_1_s"),
-                  .angular = gain("k3_angular_m"),
-                  .min_radius = gain("min_radius_m"),
-                  .max_speed = gain("max_speed_m_s")};
+    spec.gains = {.distance = r.Field(g, "k1_distance_1_s", "gains"),
+                  .angular = r.Field(g, "k3_angular_m", "gains"),
+                  .min_radius = r.Field(g, "min_radius_m", "gains"),
+                  .max_speed = r.Field(g, "max_speed_m_s", "gains")};
     auto model = MakeCipcModel(spec);
     if (!model) return r.Fail(model.error().where, model.error().why);
     m.reference.model = *model;
@@ -285,17 +274,15 @@ Result<CipcModelFile> CipcModelFromJson(std::string_view text, std::string_view 
     for (std::size_t i = 0; i < keys.size(); ++i) {
       const std::string where = fmt::format("keyframes[{}]", i);
       CipcKeyframe k;
-      k.time = r.Number(keys[i], "time_s", where + ".time_s");
+      k.time = r.Field(keys[i], "time_s", where);
       for (int c = 0; c < 2; ++c) {
         const std::string character = fmt::format("{}.characters[{}]", where, c);
         const json& p = r.At(r.At(keys[i], "characters", character), c, character);
-        const auto at = [&](const char* key) {
-          return r.Number(p, key, fmt::format("{}.characters[{}].{}", where, c, key));
-        };
-        k.params[c] = {.desired_distance = at("desired_distance_m"),
-                       .desired_angular_velocity = at("desired_angular_velocity_rad_s"),
-                       .feedforward_forward = at("feedforward_forward_m_s"),
-                       .feedforward_lateral = at("feedforward_lateral_m_s")};
+        k.params[c] = {
+            .desired_distance = r.Field(p, "desired_distance_m", character),
+            .desired_angular_velocity = r.Field(p, "desired_angular_velocity_rad_s", character),
+            .feedforward_forward = r.Field(p, "feedforward_forward_m_s", character),
+            .feedforward_lateral = r.Field(p, "feedforward_lateral_m_s", character)};
       }
       if (!m.reference.keyframes.empty() && !(k.time > m.reference.keyframes.back().time)) {
         return r.Fail(where + ".time_s", "keyframe times must increase");

@@ -213,21 +213,28 @@ TEST(LiveWorld, LivePerformerDrivesACharacterHangingFromAGrip) {
   EXPECT_FALSE(live->simulation().metrics(0).has_fallen);
 }
 
-// Letting go live (examples/hang_letgo.toml's setup, built by hand as above): the grip ends at
-// 0.5 s, and with it the policy's constraint on the same hand (control::CreateLsPolicy couples
-// them on the simulation's clock). The performer frames after it get no repair target, the hand
-// is no longer a support (its y falls from 1) and the body drops from the bar to the floor.
-TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
+// examples/hang_letgo.toml's setup, built by hand: a KD walker hanging from `bar` by its left
+// hand until `let_go` [s] (the grip and, through CreateLsPolicy, the policy's constraint).
+control::SimulationSpec LettingGo(const Vec3& bar, double let_go) {
   control::SimulationSpec spec = testing::WalkSpec(1);
   control::CharacterSetup& setup = spec.characters[0];
-  const Vec3 bar(0, 0, 2.24);
-  const double let_go = 0.5;  // [s]
-  control::LsPolicySpec ls = HangingFrom(setup, bar);
-  setup.ls = std::move(ls);
+  setup.ls = HangingFrom(setup, bar);
   setup.controller = control::ControllerKind::kKd;
   const int hand = setup.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
-  const int knee = setup.body.body(anim::Segment::kShankLeft).joint;
   setup.grips.push_back({.body = hand, .target_w = bar, .end = let_go});
+  return spec;
+}
+
+// Letting go live (LettingGo): the grip ends at 0.5 s, and with it the policy's constraint on
+// the same hand (control::CreateLsPolicy couples them on the simulation's clock). The performer
+// frames after it get no repair target, the hand is no longer a support (its y falls from 1) and
+// the body drops from the bar to the floor.
+TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
+  const double let_go = 0.5;  // [s]
+  control::SimulationSpec spec = LettingGo(Vec3(0, 0, 2.24), let_go);
+  control::CharacterSetup& setup = spec.characters[0];
+  const int hand = setup.grips[0].body;
+  const int knee = setup.body.body(anim::Segment::kShankLeft).joint;
   auto policy = control::CreateLsPolicy(setup);
   ASSERT_TRUE(policy) << policy.error().message();
   setup.motion = control::ApplyLsPolicy(*policy, setup.motion);
@@ -295,15 +302,10 @@ TEST(LiveWorld, LivePerformerLetsGoOfTheBar) {
 // world played the motion composed up front, where the landed feet were never touching, so the
 // legs kept following the hanging example (x = 1) on the floor.
 TEST(LiveWorld, UndrivenLsCharacterLandsOnTheFeetItTouchesWith) {
-  control::SimulationSpec spec = testing::WalkSpec(1);
-  control::CharacterSetup& setup = spec.characters[0];
-  const Vec3 bar(0, 0, 2.24);
   const double let_go = 0.5;  // [s]
-  setup.ls = HangingFrom(setup, bar);
-  setup.controller = control::ControllerKind::kKd;
-  const int hand = setup.body.segment_to_body[static_cast<int>(anim::Segment::kHandLeft)];
+  control::SimulationSpec spec = LettingGo(Vec3(0, 0, 2.24), let_go);
+  control::CharacterSetup& setup = spec.characters[0];
   const int knee = setup.body.body(anim::Segment::kShankLeft).joint;
-  setup.grips.push_back({.body = hand, .target_w = bar, .end = let_go});
   // as scene setup makes it: the scene motion composed up front (the start state), the
   // performer's motion kept to compose from again
   auto policy = control::CreateLsPolicy(setup);
