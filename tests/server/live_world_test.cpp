@@ -354,6 +354,14 @@ TEST(LiveWorld, UndrivenLsCharacterLandsOnTheFeetItTouchesWith) {
   EXPECT_LT(x.median, 0.05) << "the landed leg still follows the example";
   EXPECT_GT(hanging_root - lowest_root, 0.2) << "the body did not drop";
   EXPECT_FALSE(live->simulation().metrics(0).has_fallen);
+  // a reset composes the scene performer again from its first frame: hanging, legs on the example
+  ASSERT_TRUE(live->Apply(ResetCommand{}));
+  while (live->time() < 0.3) live->Step();
+  const control::LsFrame* again = live->ls_frame(0);
+  ASSERT_NE(again, nullptr);
+  EXPECT_EQ(again->x[knee], 1.0);
+  EXPECT_EQ(again->touching[3], 0);
+  EXPECT_GT(live->simulation().metrics(0).root_height, hanging_root - 0.05);
 }
 
 // Issue 5: a recognizer following the live performer drives q_exp. The character's example is
