@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 
 #include "character.h"
 #include "tandem/anim/kinematics.h"
@@ -350,8 +351,31 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
         scene_times[f] = FirstSceneTime(setup, f / setup.motion.frame_rate);
       }
       out.ls_performers.back() = setup.motion;
-      setup.motion = control::ApplyLsPolicy(*policy, setup.motion, &out.ls_frames.back(),
-                                            example_times, scene_times);
+      // a dynamic character's frames are composed again, with what its body touches, as the
+      // simulation reaches them (control::LsStream, in `tandem run` and `tandem serve`): up
+      // front only the frames its start state is sampled from (the motion time at 0 and the two
+      // after), the rest stay the performer's until then
+      int upfront = setup.motion.num_frames;
+      if (setup.controller != control::ControllerKind::kKinematic) {
+        const double rate = setup.motion.frame_rate;
+        upfront = std::clamp(static_cast<int>(std::floor(setup.start * rate)) + 3, 1, upfront);
+      }
+      anim::Motion head = setup.motion;
+      if (upfront < head.num_frames) {
+        const auto values = static_cast<std::size_t>(upfront) * head.num_joints();
+        head.translations.resize(values);
+        head.rotations.resize(values);
+        head.num_frames = upfront;
+      }
+      const auto first = [&](const std::vector<double>& times) {
+        return std::span<const double>(times).first(
+            std::min(times.size(), static_cast<std::size_t>(upfront)));
+      };
+      head = control::ApplyLsPolicy(*policy, head, &out.ls_frames.back(), first(example_times),
+                                    first(scene_times));
+      std::copy(head.translations.begin(), head.translations.end(),
+                setup.motion.translations.begin());
+      std::copy(head.rotations.begin(), head.rotations.end(), setup.motion.rotations.begin());
       out.ls_example_times.back() = std::move(example_times);
     }
     spec.characters.push_back(std::move(setup));

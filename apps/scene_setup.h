@@ -18,7 +18,8 @@ struct SceneSimulation {
   std::vector<double> file_scales;    // (ncharacters) [m per BVH unit] of each capture
   std::vector<Transform> placements;  // (ncharacters) capture frame -> world (floor, yaw, offset)
   // (ncharacters) per frame of each LS character's motion, what its policy did (empty for
-  // characters without [character.ls])
+  // characters without [character.ls]; a dynamic character's, composed in the simulation loop,
+  // only for the first frames its start state is sampled from)
   std::vector<std::vector<control::LsFrame>> ls_frames;
   // (ncharacters) for LS characters with a recognizer (`recognizer` in [character.ls]): what
   // follows the performer to give q_exp's time (unset: the example's own clock). `tandem run`
