@@ -16,39 +16,35 @@ target_compile_options(tandem_build_flags INTERFACE
   -fno-omit-frame-pointer -UNDEBUG)
 target_link_options(tandem_build_flags INTERFACE -fsanitize=address,undefined)
 
+# A libFuzzer executable: tandem_add_fuzzer(NAME SOURCES a.cpp ... LIBS lib ...). The fuzzer's
+# own main and the sanitizers link into it; what it tests is instrumented by tandem_build_flags.
+function(tandem_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} tandem_build_flags)
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endfunction()
+
 # bvh_fuzz: ParseBvh on arbitrary bytes; a parsed clip must survive FormatBvh -> ParseBvh.
-add_executable(bvh_fuzz bvh_fuzz.cpp)
-target_link_libraries(bvh_fuzz PRIVATE tandem::io tandem::anim tandem::core tandem_build_flags)
-target_compile_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+tandem_add_fuzzer(bvh_fuzz SOURCES bvh_fuzz.cpp LIBS tandem::io tandem::anim tandem::core)
 
 # model_fuzz: ModelFromJson on arbitrary bytes; a model that reads must round-trip and either be
 # refused by Recognizer::Create or give answers in range.
-add_executable(model_fuzz model_fuzz.cpp)
-target_link_libraries(model_fuzz PRIVATE tandem::recognition tandem::core tandem_build_flags)
-target_compile_options(model_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(model_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+tandem_add_fuzzer(model_fuzz SOURCES model_fuzz.cpp LIBS tandem::recognition tandem::core)
 
 # toml_fuzz: the scene, ACTIONS.toml / TEST.toml and body-mapping readers on arbitrary bytes.
-add_executable(toml_fuzz toml_fuzz.cpp)
-target_link_libraries(toml_fuzz PRIVATE tandem::io tandem::core tandem_build_flags)
-target_compile_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(toml_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+tandem_add_fuzzer(toml_fuzz SOURCES toml_fuzz.cpp LIBS tandem::io tandem::core)
 
 # cipc_fuzz: CipcModelFromJson on arbitrary bytes; a model that reads must hold the reader's
 # promises and plan a few frames.
-add_executable(cipc_fuzz cipc_fuzz.cpp)
-target_link_libraries(cipc_fuzz PRIVATE tandem::cipc tandem::core tandem_build_flags)
-target_compile_options(cipc_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(cipc_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+tandem_add_fuzzer(cipc_fuzz SOURCES cipc_fuzz.cpp LIBS tandem::cipc tandem::core)
 
 # protocol_fuzz: the live server's message readers (pose frames binary and JSON, hellos, control
 # commands) on arbitrary bytes. protocol.cpp is pure (core, fmt and nlohmann only) and is compiled
 # in directly: linking tandem::server would pull MuJoCo and Beast into the fuzz build.
 if(TANDEM_BUILD_SERVER)
-  add_executable(protocol_fuzz protocol_fuzz.cpp ${PROJECT_SOURCE_DIR}/src/server/protocol.cpp)
-  target_link_libraries(protocol_fuzz PRIVATE tandem::core fmt::fmt nlohmann_json::nlohmann_json
-                        tandem_build_flags)
-  target_compile_options(protocol_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(protocol_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  tandem_add_fuzzer(protocol_fuzz
+    SOURCES protocol_fuzz.cpp ${PROJECT_SOURCE_DIR}/src/server/protocol.cpp
+    LIBS tandem::core fmt::fmt nlohmann_json::nlohmann_json)
 endif()
