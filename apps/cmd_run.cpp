@@ -128,13 +128,14 @@ int RunScene(const RunArgs& args) {
 
   auto sim = control::Simulation::Create(std::move(spec));
   if (!sim) return Fail(sim.error().message());
-  // a dynamic LS character's frames are composed again as the simulation reaches them, with what
-  // the simulated body touches (control/ls_stream.h: landed feet are constrained for the
-  // character); a kinematic character's touches change nothing, so it keeps the composed motion
+  // a dynamic LS character's frames are composed as the simulation reaches them, with what the
+  // simulated body touches (control/ls_stream.h: landed feet are constrained for the character;
+  // scene setup composed only the first ones, for the start state); a kinematic character's
+  // touches change nothing, so it keeps the motion composed before simulating
   std::vector<std::optional<control::LsStream>> streams(sim->num_characters());
   for (int c = 0; c < sim->num_characters(); ++c) {
     const control::CharacterSetup& setup = sim->spec().characters[c];
-    if (!setup.ls || setup.controller == control::ControllerKind::kKinematic) continue;
+    if (!control::ComposedInLoop(setup)) continue;
     auto stream = control::LsStream::Create(*sim, c, std::move(built->ls_performers[c]),
                                             std::move(built->ls_example_times[c]));
     if (!stream) return Fail(stream.error().message());
@@ -170,8 +171,8 @@ int RunScene(const RunArgs& args) {
       csv += fmt::format(",{}.grip_distance_m.{}", n, g);
     }
     // an LS character: x per body (at the body's joint) and the effectors it touches with
-    if (!ls_frames[c].empty()) {
-      const control::CharacterSetup& setup = sim->spec().characters[c];
+    const control::CharacterSetup& setup = sim->spec().characters[c];
+    if (setup.ls) {
       for (const anim::Body& b : setup.body.bodies) csv += fmt::format(",{}.x.{}", n, b.name);
       for (anim::Segment e : setup.ls->effectors) {
         csv += fmt::format(",{}.touching.{}", n, anim::SegmentName(e));
@@ -321,7 +322,7 @@ int RunScene(const RunArgs& args) {
       return Fail(st.error().message());
     }
     nlohmann::json ls = nullptr;
-    if (!ls_frames[c].empty()) {
+    if (sim->spec().characters[c].ls) {
       ls = LsSummary(sim->spec().characters[c], ls_frames_of(c), ls_followed[c]);
       ls["simulated_constraint_error_max_m"] = r.ls_simulated_error_max;
     }

@@ -11,6 +11,7 @@
 #include "tandem/anim/kinematics.h"
 #include "tandem/anim/retarget.h"
 #include "tandem/anim/sampling.h"
+#include "tandem/control/ls_stream.h"
 #include "tandem/io/bvh.h"
 #include "tandem/io/clip_sets.h"
 #include "tandem/io/file.h"
@@ -356,7 +357,7 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
       // front only the frames its start state is sampled from (the motion time at 0 and the two
       // after), the rest stay the performer's until then
       int upfront = setup.motion.num_frames;
-      if (setup.controller != control::ControllerKind::kKinematic) {
+      if (control::ComposedInLoop(setup)) {
         const double rate = setup.motion.frame_rate;
         upfront = std::clamp(static_cast<int>(std::floor(setup.start * rate)) + 3, 1, upfront);
       }

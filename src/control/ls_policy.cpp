@@ -287,8 +287,7 @@ anim::Pose LsPolicy::ApplyAtExampleTime(const anim::Pose& q_rt, double example_t
       const double halflife = target[j] != untouched[j] ? spec_.touch_halflife : spec_.halflife;
       SmoothLsWeights(std::span(&x_[j], 1), std::span(&target[j], 1), dt, halflife);
     }
-    const double halflife =
-        root_target == 0.0 && spec_.root_from_example ? spec_.touch_halflife : spec_.halflife;
+    const double halflife = root_on_touch_ ? spec_.touch_halflife : spec_.halflife;
     SmoothLsWeights(std::span(&root_example_, 1), std::span(&root_target, 1), dt, halflife);
   }
   started_ = true;

@@ -83,7 +83,7 @@ Result<LiveWorld> LiveWorld::Create(
     // a kinematic character's touches change nothing: it plays the motion composed up front
     const control::CharacterSetup& setup = spec.characters[c];
     ScenePerformer* scene = scene_performers[c] ? &*scene_performers[c] : nullptr;
-    if (!scene || !setup.ls || setup.controller == control::ControllerKind::kKinematic) continue;
+    if (!scene || !control::ComposedInLoop(setup)) continue;
     if (!scene->following.empty() && scene->following.size() != scene->example_times.size()) {
       return Error{"cannot start the live world", fmt::format("character '{}'", setup.name),
                    "the scene performer needs one 'following' flag per example time"};

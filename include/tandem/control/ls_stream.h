@@ -29,6 +29,13 @@
 
 namespace tandem::control {
 
+// Whether a character's LS motion is composed as the simulation runs (an LsStream): a dynamic
+// character with an LS policy. A kinematic character's touches change nothing, so it plays the
+// motion composed before simulating (ApplyLsPolicy).
+inline bool ComposedInLoop(const CharacterSetup& setup) {
+  return setup.ls && setup.controller != ControllerKind::kKinematic;
+}
+
 class LsStream {
  public:
   // Character `character` of `sim` with an LS policy (CharacterSetup::ls; its grips become

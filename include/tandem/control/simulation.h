@@ -46,9 +46,9 @@ struct CharacterSetup {
   ControllerKind controller = ControllerKind::kKd;
   KdParams kd;
   double joint_damping = 1.0;  // [N m s/rad] passive damping in the model
-  // an LS policy: `motion` is then already the composed and repaired motion (`tandem run`
-  // composes the frames of a dynamic character again as the simulation reaches them, with its
-  // contacts: control/ls_stream.h); a live server runs the policy on each performer frame
+  // an LS policy: `motion` is then the composed and repaired motion; of a dynamic character,
+  // `tandem run` and `tandem serve` compose the frames as the simulation reaches them, with its
+  // contacts (control/ls_stream.h), and a live server runs the policy on each performer frame
   // (server/live_world.h)
   std::optional<LsPolicySpec> ls;
   std::vector<GripSetup> grips;  // a dynamic character hanging from a bar (kd or ragdoll)
