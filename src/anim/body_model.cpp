@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 
+#include "internal/foot_track.h"
 #include "tandem/anim/kinematics.h"
 
 namespace tandem::anim {
@@ -294,6 +295,32 @@ Result<KeyJoints> FindKeyJoints(const Skeleton& sk, const BodyModelOptions& opti
   return keys;
 }
 
+// Feet stand on a box, the sole: from a heel behind the ankle to the toe tip, its bottom at
+// world height `sole_z` [m], as wide as a third of the foot's length, up to just below the ankle,
+// for the foot's frame at `frame_w` and its toe tip at `toe_w` in a pose where it stands flat.
+// A foot too short to tell its forward direction keeps its capsule.
+void SetSole(Body& body, const Transform& frame_w, const Vec3& toe_w, double sole_z) {
+  const Vec3 ankle = frame_w.translation;
+  Vec3 forward(toe_w.x() - ankle.x(), toe_w.y() - ankle.y(), 0);
+  const double reach = forward.norm();
+  if (reach <= 0.03) return;
+  forward /= reach;
+  const double height = std::max(0.03, ankle.z() - 0.02 - sole_z);
+  const double heel = 0.3 * reach;
+  Mat3 axes;
+  axes.col(0) = forward;
+  axes.col(2) = Vec3::UnitZ();
+  axes.col(1) = axes.col(2).cross(axes.col(0));
+  const Vec3 center_w =
+      Vec3(ankle.x(), ankle.y(), sole_z + 0.5 * height) + forward * (0.5 * (reach - heel));
+  body.box = true;
+  body.box_center = frame_w.rotation.conjugate() * (center_w - ankle);
+  body.box_rotation = (frame_w.rotation.conjugate() * Quat(axes)).normalized();
+  body.box_half_extents =
+      Vec3(0.5 * (reach + heel), std::max(0.03, 0.17 * (reach + heel)), 0.5 * height);
+  body.com = body.box_center;
+}
+
 }  // namespace
 
 std::string_view SegmentName(Segment segment) { return kSegmentNames[static_cast<int>(segment)]; }
@@ -471,31 +498,8 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
     body.radius = radius;
     body.com = 0.5 * (body.capsule_from + body.capsule_to);
     if (body.segment == Segment::kFootLeft || body.segment == Segment::kFootRight) {
-      // the sole: from a heel behind the ankle to the toe tip, at the toe tip's height, as wide
-      // as a third of the foot's length, up to just below the ankle
       const Transform& frame = reference_w[body.joint];
-      const Vec3 ankle = frame.translation;
-      const Vec3 toe = frame.Apply(to);
-      Vec3 forward(toe.x() - ankle.x(), toe.y() - ankle.y(), 0);
-      const double reach = forward.norm();
-      if (reach > 0.03) {
-        forward /= reach;
-        const double sole = toe.z() - 0.015;
-        const double height = std::max(0.03, ankle.z() - 0.02 - sole);
-        const double heel = 0.3 * reach;
-        Mat3 axes;
-        axes.col(0) = forward;
-        axes.col(2) = Vec3::UnitZ();
-        axes.col(1) = axes.col(2).cross(axes.col(0));
-        const Vec3 center_w =
-            Vec3(ankle.x(), ankle.y(), sole + 0.5 * height) + forward * (0.5 * (reach - heel));
-        body.box = true;
-        body.box_center = frame.rotation.conjugate() * (center_w - ankle);
-        body.box_rotation = (frame.rotation.conjugate() * Quat(axes)).normalized();
-        body.box_half_extents =
-            Vec3(0.5 * (reach + heel), std::max(0.03, 0.17 * (reach + heel)), 0.5 * height);
-        body.com = body.box_center;
-      }
+      SetSole(body, frame, frame.Apply(to), frame.Apply(to).z() - 0.015);
     }
   }
   // a rig without a separate abdomen gives its mass to the thorax
@@ -536,6 +540,61 @@ Result<BodyModel> BuildBodyModel(const Skeleton& sk, std::span<const Transform> 
   }
   return model;
 }
+
+namespace {
+
+// Each foot's sole from the frame the foot rests flattest in, the frame in which all of it is
+// slowest while within 5 cm of the lowest any foot gets (mid-stance), instead of from the reference
+// pose, whose foot may be in swing or pasted in: a sole built under a pitched foot stands on its
+// heel or toe. A foot that never rests keeps the reference pose's sole.
+void PlaceSoles(BodyModel& model, const Motion& motion) {
+  const std::vector<Transform> world = ForwardKinematicsClip(motion);
+  const int n = motion.num_frames;
+  const std::size_t nj = motion.num_joints();
+  internal::FootTrack tracks[2];
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int side = 0; side < 2; ++side) {
+    const Body& foot = model.body(side == 0 ? Segment::kFootLeft : Segment::kFootRight);
+    tracks[side] = internal::TrackFoot(motion.skeleton, foot, world, n, motion.frame_rate);
+    for (int f = 0; f < n; ++f) {
+      // a 3-frame median, so that a single glitched frame does not set the level
+      double w[3] = {tracks[side].lowest[std::max(f - 1, 0)], tracks[side].lowest[f],
+                     tracks[side].lowest[std::min(f + 1, n - 1)]};
+      std::sort(w, w + 3);
+      lowest = std::min(lowest, w[1]);
+    }
+  }
+  for (int side = 0; side < 2; ++side) {
+    Body& foot = model.bodies[model.segment_to_body[static_cast<int>(
+        side == 0 ? Segment::kFootLeft : Segment::kFootRight)]];
+    const internal::FootTrack& track = tracks[side];
+    int best = -1;
+    for (int f = 0; f < n; ++f) {
+      if (track.lowest[f] > lowest + 0.05 || !(track.fastest[f] < 0.3)) continue;
+      if (best < 0 || track.fastest[f] < track.fastest[best]) best = f;
+    }
+    if (best < 0) continue;
+    // the toe tip: the point the foot carries farthest ahead of the ankle, along the floor
+    const Transform& frame = world[best * nj + foot.joint];
+    Vec3 toe = frame.translation;
+    double reach = 0;
+    for (int j : foot.merged_joints) {
+      const Transform& t = world[best * nj + j];
+      for (const Vec3& p :
+           {t.translation, motion.skeleton.end_sites[j] ? t.Apply(*motion.skeleton.end_sites[j])
+                                                        : t.translation}) {
+        const double d = Vec3(p - frame.translation).head<2>().norm();
+        if (d > reach) {
+          reach = d;
+          toe = p;
+        }
+      }
+    }
+    SetSole(foot, frame, toe, track.lowest[best] - 0.015);
+  }
+}
+
+}  // namespace
 
 Result<BodyModel> BuildBodyModel(const Motion& motion, const BodyModelOptions& options) {
   if (motion.num_frames < 1) return MappingError("the motion has no frames");
@@ -612,6 +671,7 @@ Result<BodyModel> BuildBodyModel(const Motion& motion, const BodyModelOptions& o
     body.hinge_min = lo;
     body.range = hi;
   }
+  PlaceSoles(*model, motion);
   return model;
 }
 
@@ -707,28 +767,48 @@ namespace tandem::anim {
 int LeadingPoseFrames(const Motion& motion) {
   const int n = motion.num_frames;
   if (n < 4) return 0;
-  // largest joint displacement [m] between consecutive frames
+  // largest joint speed [m/s] from each frame to the next, over the first 1.5 s
   const std::size_t nj = motion.num_joints();
+  const int horizon = std::min(n - 1, static_cast<int>(std::ceil(1.5 * motion.frame_rate)) + 1);
   std::vector<Transform> a(nj), b(nj);
   const auto t = motion.translation_frames();
   const auto r = motion.rotation_frames();
-  const int horizon = std::min(n - 1, static_cast<int>(std::ceil(motion.frame_rate)) + 1);
-  std::vector<double> jump(horizon, 0.0);
+  std::vector<double> speed(horizon, 0.0);
   ForwardKinematics(motion.skeleton, t[0], r[0], a);
   for (int f = 0; f < horizon; ++f) {
     ForwardKinematics(motion.skeleton, t[f + 1], r[f + 1], b);
     for (std::size_t j = 0; j < nj; ++j) {
-      jump[f] = std::max(jump[f], (b[j].translation - a[j].translation).norm());
+      speed[f] = std::max(speed[f], (b[j].translation - a[j].translation).norm());
     }
+    speed[f] *= motion.frame_rate;
     std::swap(a, b);
   }
-  // a pasted pose: one jump over 5 cm and 10x the largest of the motion after it
-  const int max_leading = std::min(5, horizon - 2);
-  for (int f = max_leading - 1; f >= 0; --f) {
-    const double rest = *std::max_element(jump.begin() + f + 1, jump.end());
-    if (jump[f] > 0.05 && jump[f] > 10 * rest) return f + 1;
+  // what the motion itself does: the 95th percentile after the first 0.5 s (or after the first
+  // few frames of a shorter clip), which a lead-in of a few frames cannot move
+  const int max_leading = std::clamp(static_cast<int>(0.25 * motion.frame_rate), 1, horizon / 2);
+  const int settled =
+      std::clamp(static_cast<int>(0.5 * motion.frame_rate), max_leading, horizon - 1);
+  std::vector<double> after(speed.begin() + settled, speed.end());
+  std::nth_element(after.begin(), after.begin() + after.size() * 95 / 100, after.end());
+  const double typical = after[after.size() * 95 / 100];
+  std::nth_element(after.begin(), after.begin() + after.size() / 2, after.end());
+  const double median = after[after.size() / 2];
+  // a pasted pose: the first frame is left with a jump of some joint of over 5 cm in a frame and
+  // 3x what the motion after it does (a run's feet reach 9 m/s, a CMU lead-in 26 to 38 m/s)
+  if (!(speed[0] > 0.05 * motion.frame_rate && speed[0] > 3 * typical)) return 0;
+  // then the lead-in: converters ease from the pasted pose into the motion over a few frames
+  // (the CMU Daz-friendly release over four at 120 fps, at up to 36 m/s), speeding up, then
+  // slowing; it ends where the motion is no faster than half again its own median (a capture
+  // that starts standing still slows to its stillness, one that starts walking to its gait) or,
+  // once slowing, speeds up again (the motion itself going on)
+  int leading = 1;
+  bool slowing = false;
+  while (leading < max_leading && speed[leading] > 1.5 * std::max(median, 0.5)) {
+    if (slowing && speed[leading] > 1.2 * speed[leading - 1]) break;
+    slowing = slowing || speed[leading] < speed[leading - 1];
+    ++leading;
   }
-  return 0;
+  return leading;
 }
 
 }  // namespace tandem::anim

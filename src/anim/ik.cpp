@@ -159,4 +159,27 @@ IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const Ik
   return result;
 }
 
+TwoBoneTurns SolveTwoBone(const Vec3& hip, const Vec3& knee, const Vec3& ankle,
+                          const Vec3& knee_axis, const Vec3& goal) {
+  TwoBoneTurns out;
+  // |u + R(d) v|^2 = c + p cos d + q sin d over turns d of the lower bone v about the axis
+  const Vec3 u = knee - hip, v = ankle - knee;
+  const Vec3 v_par = knee_axis * knee_axis.dot(v);
+  const Vec3 v_perp = v - v_par;
+  const double c = u.squaredNorm() + v.squaredNorm() + 2 * u.dot(v_par);
+  const double p = 2 * u.dot(v_perp), q = 2 * u.dot(knee_axis.cross(v_perp));
+  const double r = std::hypot(p, q);
+  Vec3 reached = ankle;
+  if (r > 1e-12) {
+    const double phi = std::atan2(q, p);
+    const double a = std::acos(std::clamp(((goal - hip).squaredNorm() - c) / r, -1.0, 1.0));
+    const auto wrap = [](double x) { return std::remainder(x, 2 * kPi); };
+    const double d1 = wrap(phi + a), d2 = wrap(phi - a);
+    out.knee = Quat(Eigen::AngleAxisd(std::abs(d1) < std::abs(d2) ? d1 : d2, knee_axis));
+    reached = knee + out.knee * v;
+  }
+  out.hip = Quat::FromTwoVectors(reached - hip, goal - hip);
+  return out;
+}
+
 }  // namespace tandem::anim

@@ -48,7 +48,6 @@ TEST_P(BodyModelCaptureTest, MapsEverySharedCapture) {
   // left is left: at rest, hands and feet are on the side of the left thigh
   const std::vector<Vec3> rest = RestPositions(sk);
   const auto rest_of = [&](Segment s) { return rest[model->body(s).joint]; };
-  const auto joint_w = [&](Segment s) { return reference[model->body(s).joint].translation; };
   const Vec3 left = rest_of(Segment::kThighLeft) - rest_of(Segment::kThighRight);
   EXPECT_GT((rest_of(Segment::kFootLeft) - rest_of(Segment::kFootRight)).dot(left), 0.0);
   EXPECT_GT((rest_of(Segment::kHandLeft) - rest_of(Segment::kHandRight)).dot(left), 0.0);
@@ -58,10 +57,24 @@ TEST_P(BodyModelCaptureTest, MapsEverySharedCapture) {
     for (int a = j; a >= 0; a = sk.parents[a]) below_pelvis |= a == model->bodies[0].joint;
     EXPECT_EQ(model->joint_to_body[j] >= 0, below_pelvis) << sk.names[j];
   }
-  // the centre of mass of a standing first frame is between the feet and below the head
-  const Vec3 com = CenterOfMass(*model, reference);
-  EXPECT_GT(com.z(), 0.5);
-  EXPECT_LT(com.z(), joint_w(Segment::kHead).z());
+  // in the clip's most upright frame (the first need not stand: a get-up starts lying down; a
+  // rig's rest pose need not either), the centre of mass is between the feet and the head
+  std::vector<Transform> upright;
+  double tallest = -1;
+  for (int f = 0; f < motion.num_frames; f += std::max(1, motion.num_frames / 50)) {
+    auto w = ForwardKinematics(sk, motion.frame(f));
+    const auto z = [&](Segment s) { return w[model->body(s).joint].translation.z(); };
+    const double height =
+        z(Segment::kHead) - std::min(z(Segment::kFootLeft), z(Segment::kFootRight));
+    if (height > tallest) {
+      tallest = height;
+      upright = std::move(w);
+    }
+  }
+  const Vec3 com = CenterOfMass(*model, upright);
+  const auto upright_z = [&](Segment s) { return upright[model->body(s).joint].translation.z(); };
+  EXPECT_GT(com.z(), std::min(upright_z(Segment::kFootLeft), upright_z(Segment::kFootRight)) + 0.5);
+  EXPECT_LT(com.z(), upright_z(Segment::kHead));
 }
 
 std::string TestName(const ::testing::TestParamInfo<std::filesystem::path>& info) {

@@ -161,8 +161,11 @@ Pose PoseFromBodies(const BodyModel& model, const Skeleton& skeleton,
 namespace tandem::anim {
 
 // How many frames at the start of a capture are a pose pasted in front of it (a T-pose or rest
-// pose that many conversions prepend) rather than part of the motion: frames followed by a jump
-// of some joint far larger than any in the next second of motion. 0 for a clean capture.
+// pose that many conversions prepend) and the converter's lead-in from it, rather than part of
+// the motion: a first frame that some joint leaves faster than 5 cm per frame and 3x the
+// motion's own 95th-percentile speed (after its first 0.5 s), then the frames after it that stay
+// faster than 1.5x its median speed (at least 0.5 m/s) until, once slowing, they speed up again
+// (at most 0.25 s of frames). 0 for a clean capture.
 int LeadingPoseFrames(const Motion& motion);
 
 }  // namespace tandem::anim

@@ -72,4 +72,16 @@ struct IkResult {
 IkResult SolveIk(const Skeleton& skeleton, const Pose& q_hat, std::span<const IkTarget> targets,
                  const IkOptions& options = {}, const Pose* initial = nullptr);
 
+// A two-bone solve (hip, knee, ankle; shoulder, elbow, wrist) in world coordinates: the turn of
+// the lower bone about `knee_axis` at the knee that makes the hip-ankle distance reach `goal`'s
+// (the smaller of the two such turns, so the knee stays bent the way it was; clamped at full
+// stretch), then the turn of both bones about the hip that points them at `goal`. Apply `knee`
+// about the knee point to the lower bone first, then `hip` about the hip point to both.
+struct TwoBoneTurns {
+  Quat knee = Quat::Identity();
+  Quat hip = Quat::Identity();
+};
+TwoBoneTurns SolveTwoBone(const Vec3& hip, const Vec3& knee, const Vec3& ankle,
+                          const Vec3& knee_axis, const Vec3& goal);
+
 }  // namespace tandem::anim
