@@ -47,8 +47,14 @@ KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Mo
   return s;
 }
 
+// The frames apart that differences span: a 30 Hz frame's time, at least one frame.
+int Stencil(const anim::Motion& motion) {
+  return std::max(1, static_cast<int>(std::lround(motion.frame_rate / 30.0)));
+}
+
 // The body transforms at frame g (clamped to the clip), from the cache when they were computed
-// for a neighbouring frame's state: consecutive frames g-1, g, g+1, g+2 fall in distinct slots.
+// for a neighbouring frame's state: the frames f - s .. f + 1 + s two neighbouring states need
+// (s <= 7, the stencil) fall in distinct slots.
 const std::vector<Transform>& KinematicTrack::FrameBodies(const anim::BodyModel& model,
                                                           const anim::Motion& motion, int g) {
   g = std::clamp(g, 0, std::max(motion.num_frames - 1, 0));
@@ -76,23 +82,27 @@ void KinematicTrack::FrameState(const anim::BodyModel& model, const anim::Motion
   s.com_accelerations_w.assign(n, Vec3::Zero());
   s.angular_accelerations_w.assign(n, Vec3::Zero());
   if (last == 0) return;
-  const int f0 = std::max(f - 1, 0), f1 = std::min(f + 1, last);
+  const int stencil = std::min(Stencil(motion), 7);
+  const int f0 = std::max(f - stencil, 0), f1 = std::min(f + stencil, last);
   const std::vector<Transform>& before = FrameBodies(model, motion, f0);
   const std::vector<Transform>& after = FrameBodies(model, motion, f1);
-  const double dt = 1.0 / motion.frame_rate;
-  const double span = (f1 - f0) * dt;
+  const double h0 = (f - f0) / motion.frame_rate, h1 = (f1 - f) / motion.frame_rate;
+  const double span = h0 + h1;
   const bool central = f0 < f && f < f1;
   for (int b = 0; b < n; ++b) {
     s.linear_velocities_w[b] = (after[b].translation - before[b].translation) / span;
     s.angular_velocities_w[b] =
         QuatToRotationVector(after[b].rotation * before[b].rotation.conjugate()) / span;
     if (!central) continue;
+    // second differences, on an uneven stencil near the clip's ends
     const Vec3& com = model.bodies[b].com;
     const Vec3 c0 = before[b].Apply(com), c = s.bodies_w[b].Apply(com), c1 = after[b].Apply(com);
-    s.com_accelerations_w[b] = (c1 - 2.0 * c + c0) / (dt * dt);
-    const Vec3 w0 = QuatToRotationVector(s.bodies_w[b].rotation * before[b].rotation.conjugate());
-    const Vec3 w1 = QuatToRotationVector(after[b].rotation * s.bodies_w[b].rotation.conjugate());
-    s.angular_accelerations_w[b] = (w1 - w0) / (dt * dt);
+    s.com_accelerations_w[b] = 2.0 * ((c1 - c) / h1 - (c - c0) / h0) / span;
+    const Vec3 w0 =
+        QuatToRotationVector(s.bodies_w[b].rotation * before[b].rotation.conjugate()) / h0;
+    const Vec3 w1 =
+        QuatToRotationVector(after[b].rotation * s.bodies_w[b].rotation.conjugate()) / h1;
+    s.angular_accelerations_w[b] = 2.0 * (w1 - w0) / span;
   }
 }
 

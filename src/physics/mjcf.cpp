@@ -173,9 +173,10 @@ std::string WorldXml(const WorldSpec& spec) {
   out += "  <worldbody>\n";
   out += "    <light pos=\"0 0 6\" dir=\"0 0 -1\" directional=\"true\"/>\n";
   out += fmt::format(
-      "    <geom name=\"ground\" type=\"plane\" size=\"0 0 0.05\" friction=\"{} 0.005 0.0001\" "
+      "    <geom name=\"ground\" type=\"plane\" size=\"0 0 0.05\" margin=\"{}\" friction=\"{} "
+      "0.005 0.0001\" "
       "rgba=\"0.8 0.8 0.8 1\"/>\n",
-      Num(spec.ground_friction));
+      Num(spec.contact_margin), Num(spec.ground_friction));
   for (std::size_t i = 0; i < spec.characters.size(); ++i) {
     const CharacterSpec& c = spec.characters[i];
     // childclass puts every joint and geom of the character in its default class

@@ -175,6 +175,7 @@ struct World::Impl {
   std::vector<int> geom_object;  // MuJoCo geom id -> object index or -1
   std::vector<WorldEvent> events;
   std::vector<Contact> contacts;  // solved in the last step, forces included
+  std::vector<Vec3> grip_forces;  // [N] on each grip's body in the last step, world
   int bad_qacc_warnings = 0;
   // qpos or qvel was written since the last mj_step1: positions, velocities and contacts in
   // mjData are out of date and the next step recomputes them first
@@ -318,6 +319,21 @@ struct World::Impl {
       Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> frame(con.frame);
       c.force_w = frame.transpose() * Vec3(f[0], f[1], f[2]);
       contacts.push_back(c);
+    }
+    // a connect equality's three rows are the world-frame components of body1's anchor minus
+    // the world point, so their forces are the force on body1 there
+    grip_forces.assign(grips.size(), Vec3::Zero());
+    for (int r = 0; r < d->nefc; ++r) {
+      if (d->efc_type[r] != mjCNSTR_EQUALITY) continue;
+      const auto g = std::find(grips.begin(), grips.end(), d->efc_id[r]);
+      if (g == grips.end()) continue;
+      // rows of one equality are consecutive: x, y, z
+      int k = 0;
+      while (k < 3 && r - k - 1 >= 0 && d->efc_type[r - k - 1] == mjCNSTR_EQUALITY &&
+             d->efc_id[r - k - 1] == d->efc_id[r]) {
+        ++k;
+      }
+      grip_forces[g - grips.begin()][k] = d->efc_force[r];
     }
   }
 
@@ -509,6 +525,23 @@ void World::GetCharacterState(int c, CharacterState& s) const {
     s.angular_momentum += (s.com_positions_w[b] - s.com).cross(mb * com_velocity) + spin;
     s.kinetic_energy += 0.5 * mb * com_velocity.squaredNorm() + 0.5 * w.dot(spin);
   }
+}
+
+double World::KineticEnergy(int c, const KinematicState& state) const {
+  const mjModel* m = impl_->m();
+  const CharacterIds& ids = impl_->characters[c];
+  double energy = 0;
+  for (int b = 0; b < num_bodies(c); ++b) {
+    const int id = ids.body[b];
+    const Quat& frame = state.bodies_w[b].rotation;
+    const Vec3& w = state.angular_velocities_w[b];
+    const Vec3 v = state.linear_velocities_w[b] + w.cross(frame * ToVec(m->body_ipos + 3 * id));
+    const Quat inertial = frame * ToQuat(m->body_iquat + 4 * id);
+    const Vec3 w_i = inertial.conjugate() * w;
+    energy += 0.5 * m->body_mass[id] * v.squaredNorm() +
+              0.5 * w_i.dot(ToVec(m->body_inertia + 3 * id).cwiseProduct(w_i));
+  }
+  return energy;
 }
 
 JointState World::GetJointState(int c) const {
@@ -719,6 +752,11 @@ Vec3 World::GripPoint(int grip) const {
   const int body = impl_->characters[g.character].body[g.body];
   const mjData* d = impl_->d();
   return ToVec(d->xpos + 3 * body) + ToQuat(d->xquat + 4 * body) * g.anchor_l;
+}
+
+Vec3 World::GripForce(int grip) const {
+  TANDEM_ASSERT(grip >= 0 && grip < static_cast<int>(impl_->grips.size()), "grip in range");
+  return impl_->grip_forces.empty() ? Vec3::Zero() : impl_->grip_forces[grip];
 }
 
 double World::GripError(int grip) const {

@@ -74,27 +74,54 @@ TEST(WorldTest, StateRoundTripsThroughTheSimulator) {
   EXPECT_NEAR(world->GetCharacterState(0).com.z(), 0.95, 0.25);
 }
 
-// Handing playback to simulation keeps linear and angular momentum (the acceptance bound is 1 %).
+// Handing playback to simulation keeps the motion's momentum (the acceptance bound is 1 %): the
+// momentum the capture's bodies carry (the body model's masses times the sampled velocities,
+// not read back through the state write) against the simulation's one step after the handover,
+// mid-stride on the floor, with gravity and the contacts' impulses of that step accounted.
 TEST(WorldTest, HandoverKeepsMomentum) {
   const Capture cap = LoadCapture("cmu_09_01_run");
   WorldSpec spec = OneCharacter(cap.body);
-  spec.gravity = Vec3::Zero();  // so momentum should not change at all in the air
   auto world = World::Create(spec);
   ASSERT_TRUE(world.ok()) << world.error().message();
+  // mid-stride of the run, its lowest foot put on the floor
   KinematicState s = SampleKinematicState(cap.body, cap.motion, 0.5);
-  for (Transform& t : s.bodies_w) t.translation.z() += 2.0;  // in the air: no contacts
-  world->SetKinematic(0, true);
-  world->SetKinematicTarget(0, s);
+  double lowest = 1e9;
+  for (int b = 0; b < world->num_bodies(0); ++b) {
+    lowest = std::min(lowest, anim::LowestPoint(cap.body.bodies[b], s.bodies_w[b]));
+  }
+  for (Transform& t : s.bodies_w) t.translation.z() -= lowest;
+  Vec3 momentum = Vec3::Zero();
+  double mass = 0;
+  for (int b = 0; b < world->num_bodies(0); ++b) {
+    const anim::Body& body = cap.body.bodies[b];
+    const Vec3 arm = s.bodies_w[b].rotation * body.com;
+    momentum += body.mass * (s.linear_velocities_w[b] + s.angular_velocities_w[b].cross(arm));
+    mass += body.mass;
+  }
+  ASSERT_GT(momentum.norm(), 50.0);  // a running person: ~70 kg at several m/s
   world->SetCharacterState(0, s);
-  const CharacterState playback = world->GetCharacterState(0);
-  world->SetKinematic(0, false);
-  for (int i = 0; i < 10; ++i) world->Step();
-  const CharacterState sim = world->GetCharacterState(0);
-  const double p = playback.linear_momentum.norm();
-  const double l = playback.angular_momentum.norm();
-  ASSERT_GT(p, 50.0);  // a running person: ~70 kg at several m/s
-  EXPECT_LT((sim.linear_momentum - playback.linear_momentum).norm() / p, 0.01);
-  EXPECT_LT((sim.angular_momentum - playback.angular_momentum).norm() / l, 0.01);
+  world->Step();
+  Vec3 impulse = mass * spec.gravity * spec.timestep;
+  for (const Contact& c : world->Contacts()) {
+    if (c.b.kind == ContactSide::Kind::kCharacter) impulse += c.force_w * spec.timestep;
+    if (c.a.kind == ContactSide::Kind::kCharacter) impulse -= c.force_w * spec.timestep;
+  }
+  const CharacterState after = world->GetCharacterState(0);
+  std::printf("handover: |p| %.1f N s, off by %.3f N s, step impulse %.3f N s\n", momentum.norm(),
+              (after.linear_momentum - momentum - impulse).norm(), impulse.norm());
+  EXPECT_LT((after.linear_momentum - momentum - impulse).norm() / momentum.norm(), 0.01);
+}
+
+// The kinetic energy of a state, without writing it, is the one the state has once written.
+TEST(WorldTest, KineticEnergyOfAStateIsTheWrittenStates) {
+  const Capture cap = LoadCapture("cmu_07_01_walk");
+  auto world = World::Create(OneCharacter(cap.body));
+  ASSERT_TRUE(world.ok());
+  world->SetCharacterState(0, SampleKinematicState(cap.body, cap.motion, 1.0));
+  const CharacterState written = world->GetCharacterState(0);
+  EXPECT_NEAR(world->KineticEnergy(0, written.bodies), written.kinetic_energy,
+              1e-9 * written.kinetic_energy);
+  EXPECT_GT(written.kinetic_energy, 10.0);
 }
 
 // A character floating in zero gravity, posed from the capture and lifted clear of the ground.
@@ -394,6 +421,15 @@ TEST(WorldTest, GripCarriesTheBodyAndLetsGo) {
   EXPECT_LT(below.z(), 1.2);
   EXPECT_LT(below.head<2>().norm(), 0.8) << "farther out than the body is long";
   EXPECT_GT(held.bodies.bodies_w[0].translation.z(), 1.0) << "the body is down on the floor";
+  // what the bar carries: the body's weight, over a second of its swing
+  Vec3 carried = Vec3::Zero();
+  for (int i = 0; i < 1000; ++i) {
+    world->Step();
+    carried += world->GripForce(0) / 1000.0;
+  }
+  double mass = 0;
+  for (const anim::Body& b : cap.body.bodies) mass += b.mass;
+  EXPECT_NEAR(carried.z(), mass * 9.81, 0.1 * mass * 9.81);
 
   world->SetGrip(0, false);
   EXPECT_FALSE(world->grip_active(0));

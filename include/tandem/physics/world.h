@@ -79,6 +79,11 @@ struct WorldSpec {
   double timestep = 0.001;           // [s] physics step, > 0
   Vec3 gravity = Vec3(0, 0, -9.81);  // [m/s^2]
   double ground_friction = 1.0;      // sliding friction of the ground plane
+  // [m] >= 0 contacts with the ground act this far from it (MuJoCo's geom margin): a foot's box
+  // resting on the floor keeps its four corners' contacts from step to step instead of one to
+  // four of them coming and going, so the load it bears does not jump. It stands that much above
+  // the floor, a few millimetres.
+  double contact_margin = 0.003;
   std::vector<CharacterSpec> characters;
   std::vector<ObjectSpec> objects;
   std::vector<GripSpec> grips;
@@ -153,6 +158,10 @@ class World {
   // overloads with an output reuse its storage, for the per-step loop.
   CharacterState GetCharacterState(int character) const;
   void GetCharacterState(int character, CharacterState& out) const;
+  // [J] the kinetic energy the character's bodies have moving as `state` says (the sum that
+  // CharacterState::kinetic_energy makes of the simulated state), without writing it: of a
+  // kinematic target, what the motion itself carries.
+  double KineticEnergy(int character, const KinematicState& state) const;
   JointState GetJointState(int character) const;
   void GetJointState(int character, JointState& out) const;
   // The character's joint-space dynamics now: the mass matrix M (nv x nv) and the bias C (nv,
@@ -199,6 +208,9 @@ class World {
   // [m] where the grip's anchor is now, and how far from its target.
   Vec3 GripPoint(int grip) const;
   double GripError(int grip) const;
+  // [N] the force the grip put on its body in the last step (world frame, at the anchor; zero
+  // while it does not hold): what the bar carries.
+  Vec3 GripForce(int grip) const;
 
   // The generated MJCF of the whole world.
   const std::string& ModelXml() const;
@@ -227,9 +239,12 @@ KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Mo
 // SampleKinematicState at every time step, at the cost of an interpolation: the states at the
 // motion's frames are computed once each and blended between the two frames around t (positions,
 // velocities and accelerations linearly, rotations by nlerp), with velocities and accelerations
-// from differences between frames. A 1 kHz loop over a 120 Hz capture then runs 3 forward
-// kinematics pass per 8 steps instead of three per step. Keeps the two frames in use and the
-// body transforms of the four frames their differences need.
+// from differences between frames kStencil apart: one frame at 30 Hz and below, more at higher
+// rates (4 at 120 Hz), so that a capture's millimetre jitter, which second differences over one
+// 120 Hz frame turn into tens of m/s^2, does not reach the feed-forward. A 1 kHz loop over a
+// 120 Hz capture then runs about one forward kinematics pass per 8 steps instead of three per
+// step. Keeps the two frames in use and the body transforms of the frames their differences
+// need.
 //
 // Usage:
 //   KinematicTrack track;
@@ -253,8 +268,8 @@ class KinematicTrack {
 
   int frame_ = -1;  // the frame in before_; after_ holds frame_ + 1
   KinematicState before_, after_;
-  std::array<CachedBodies, 4> cache_;  // frames g at slot g % 4
-  anim::Pose pose_;                    // scratch for the sampled pose
+  std::array<CachedBodies, 16> cache_;  // frames g at slot g % 16
+  anim::Pose pose_;                     // scratch for the sampled pose
 };
 
 }  // namespace tandem::physics
