@@ -30,8 +30,7 @@ Result<LoadedCharacter> LoadCharacter(const std::string& name, const std::string
     e.where = bvh;
     return e;
   }
-  const double floor = anim::EstimateFloorHeight(setup->body, clip->motion);
-  return LoadedCharacter{std::move(*setup), floor, clip->info.scale};
+  return LoadedCharacter{std::move(*setup), clip->info.scale};
 }
 
 }  // namespace tandem::apps

@@ -11,18 +11,18 @@
 namespace tandem::apps {
 
 struct CharacterArgs {
-  double mass = 70.0;   // [kg]
-  std::string mapping;  // TOML body mapping, optional
-  double scale = 0;     // [m per file unit], 0: detect
-  double yaw = 0;       // [rad] placement in the world
+  double mass = 70.0;          // [kg]
+  std::string mapping;         // TOML body mapping, optional
+  double scale = 0;            // [m per file unit], 0: detect
+  double yaw = 0;              // [rad] placement in the world
   Vec3 offset = Vec3::Zero();  // [m]
 };
 
 void AddCharacterOptions(CLI::App& cmd, CharacterArgs& args);
 
 struct LoadedCharacter {
-  control::CharacterSetup setup;  // motion placed on the floor and in the world
-  double floor_height = 0;        // [m] of the capture, EstimateFloorHeight
+  control::CharacterSetup setup;  // motion placed on the floor and in the world (its preparation
+                                  // says how: leading frames, floor, placement)
   double file_scale = 1;          // [m per BVH unit] of the file, to write results in its unit
 };
 

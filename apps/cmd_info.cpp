@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "tandem/anim/body_model.h"
 #include "tandem/anim/kinematics.h"
+#include "tandem/control/simulation.h"
 #include "tandem/io/bvh.h"
 
 namespace tandem::apps {
@@ -30,10 +31,13 @@ int RunInfo(const InfoArgs& args) {
   const io::BvhInfo& info = clip->info;
   const anim::Bounds bounds = anim::MotionBounds(m);
   const double height = info.rest_height_file_units * info.scale;
-  // the floor is measured with the body model's feet; rigs it cannot map have no floor estimate
-  const auto body =
-      anim::BuildBodyModel(m.skeleton, anim::ForwardKinematics(m.skeleton, m.frame(0)));
-  const double floor = body ? anim::EstimateFloorHeight(*body, m) : 0.0;
+  // what simulating it would do to it (control::PrepareCharacter): the leading pasted-on pose
+  // dropped, the floor found with the body model's feet and levelled, the resting feet planted;
+  // rigs it cannot map have no body and no floor
+  auto prepared = control::PrepareCharacter("capture", m);
+  const control::CapturePreparation* prep = prepared ? &prepared->preparation : nullptr;
+  const auto body = prepared ? Result<anim::BodyModel>(prepared->body)
+                             : Result<anim::BodyModel>(prepared.error());
   const int end_sites =
       static_cast<int>(std::count_if(m.skeleton.end_sites.begin(), m.skeleton.end_sites.end(),
                                      [](const auto& e) { return e.has_value(); }));
@@ -55,7 +59,12 @@ int RunInfo(const InfoArgs& args) {
     j["standing_height_m"] = height;
     j["bounds_min_m"] = Vec(bounds.min);
     j["bounds_max_m"] = Vec(bounds.max);
-    j["floor_height_m"] = body ? nlohmann::json(floor) : nlohmann::json(nullptr);
+    j["floor_height_m"] = prep ? nlohmann::json(prep->floor.height) : nlohmann::json(nullptr);
+    j["floor_tilt_deg"] =
+        prep ? nlohmann::json(prep->floor.tilt * 180 / kPi) : nlohmann::json(nullptr);
+    j["leading_frames"] = prep ? nlohmann::json(prep->leading_frames) : nlohmann::json(nullptr);
+    j["planted_max_m"] =
+        prep ? nlohmann::json(prep->planting.max_correction) : nlohmann::json(nullptr);
     j["body_model"] = body ? nlohmann::json(body->num_bodies()) : nlohmann::json(body.error().why);
     j["warnings"] = info.warnings;
     std::printf("%s\n", j.dump(2).c_str());
@@ -74,9 +83,18 @@ int RunInfo(const InfoArgs& args) {
   std::printf("  standing height %.3f m\n", height);
   std::printf("  bounds (Z up)   x %.3f..%.3f  y %.3f..%.3f  z %.3f..%.3f m\n", bounds.min.x(),
               bounds.max.x(), bounds.min.y(), bounds.max.y(), bounds.min.z(), bounds.max.z());
-  if (body) {
-    std::printf("  floor           %.3f m (lowest foot contact; simulation shifts it to 0)\n",
-                floor);
+  if (prep) {
+    if (prep->leading_frames > 0) {
+      std::printf("  leading pose    %d frames (%.3f s) pasted on before the motion, skipped\n",
+                  prep->leading_frames, prep->leading_time);
+    }
+    std::printf(
+        "  floor           %.3f m, tilted %.2f deg (where the feet rest; simulation "
+        "levels it to z = 0)\n",
+        prep->floor.height, prep->floor.tilt * 180 / kPi);
+    std::printf("  feet planted    by up to %.1f cm on %d + %d resting frames\n",
+                100 * prep->planting.max_correction, prep->planting.stance_frames[0],
+                prep->planting.stance_frames[1]);
     std::printf("  body model      %d bodies\n", body->num_bodies());
   } else {
     std::printf("  body model      none: %s\n", body.error().why.c_str());

@@ -41,14 +41,14 @@ int RunModelExport(const ModelArgs& args) {
                      {"output", args.output},
                      {"bodies", bodies},
                      {"total_mass_kg", body.total_mass},
-                     {"floor_height_m", loaded->floor_height}};
+                     {"floor_height_m", loaded->setup.preparation.floor.height}};
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
   std::printf("%-12s %-28s %6s %8s\n", "body", "starts at joint", "joints", "mass kg");
   for (const anim::Body& b : body.bodies) {
-    std::printf("%-12s %-28s %6zu %8.2f\n", b.name.c_str(),
-                skeleton.names[b.joint].c_str(), b.merged_joints.size(), b.mass);
+    std::printf("%-12s %-28s %6zu %8.2f\n", b.name.c_str(), skeleton.names[b.joint].c_str(),
+                b.merged_joints.size(), b.mass);
   }
   std::printf("wrote %s (%d bodies, %.1f kg); open it with: mujoco-simulate %s\n",
               args.output.c_str(), body.num_bodies(), body.total_mass, args.output.c_str());

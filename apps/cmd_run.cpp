@@ -51,7 +51,53 @@ struct Recorded {
   // per grip: [m] largest and summed distance from its target while holding, steps held
   std::vector<double> grip_error_max, grip_error_sum;
   std::vector<long> grip_steps;
+  double initial_kinetic_energy = 0;         // [J] simulated, at t = 0
+  double initial_target_kinetic_energy = 0;  // [J] the target's (the capture's motion) at t = 0
 };
+
+// What a run did to hold a character up and how its feet met the floor (docs/cli.md):
+// what the capture preparation changed, the residual support (control::CharacterTotals), the
+// feet in the capture's stance.
+nlohmann::json HonestySummary(const control::Simulation& sim, int c, const Recorded& r) {
+  const control::CharacterSetup& setup = sim.spec().characters[c];
+  const control::CharacterTotals& t = sim.totals(c);
+  const control::CapturePreparation& p = setup.preparation;
+  const double weight = setup.body.total_mass * sim.spec().gravity.norm();
+  nlohmann::json feet = nlohmann::json::object();
+  for (int side = 0; side < 2; ++side) {
+    const long stance = t.target_stance_steps[side];
+    feet[side == 0 ? "left" : "right"] = {
+        {"capture_stance_s", stance * sim.spec().timestep},
+        {"contact_fraction",
+         stance > 0 ? static_cast<double>(t.stance_contact_steps[side]) / stance : 0.0},
+        {"touch_fraction",
+         stance > 0 ? static_cast<double>(t.stance_touch_steps[side]) / stance : 0.0},
+        {"within_1cm_fraction",
+         stance > 0 ? static_cast<double>(t.stance_close_steps[side]) / stance : 0.0},
+        {"stance_height_mean_m", stance > 0 ? t.stance_height_sum[side] / stance : 0.0},
+        {"stance_height_max_m", t.stance_height_max[side]}};
+  }
+  return {{"leading_frames_skipped", p.leading_frames},
+          {"leading_time_s", p.leading_time},
+          {"floor",
+           {{"tilt_deg", p.floor.tilt * 180.0 / kPi},
+            {"height_m", p.floor.height},
+            {"stance_spread_m", p.floor.spread},
+            {"planted_max_m", p.planting.max_correction}}},
+          {"feet", feet},
+          {"body_weight_n", weight},
+          {"residual_impulse_ns", t.residual_impulse},
+          {"residual_force_max_n", t.residual_force_max},
+          {"residual_share", t.time > 0 ? t.residual_impulse / (weight * t.time) : 0.0},
+          {"grip_impulse_ns", t.grip_impulse},
+          {"unsupported_s", t.unsupported_time},
+          {"longest_unsupported_s", t.longest_unsupported},
+          {"released_s", t.released_time},
+          {"motion_end_s",
+           t.motion_end_time >= 0 ? nlohmann::json(t.motion_end_time) : nlohmann::json(nullptr)},
+          {"initial_kinetic_energy_j", r.initial_kinetic_energy},
+          {"capture_kinetic_energy_j", r.initial_target_kinetic_energy}};
+}
 
 // What an LS character's policy did over its motion (docs/ls-control.md): the repair targets'
 // distances before and after repair, and x per body (at the body's joint): mean, min and max.
@@ -159,8 +205,15 @@ int RunScene(const RunArgs& args) {
     const std::string& n = sim->spec().characters[c].name;
     csv += fmt::format(
         ",{0}.tracking_error_mean_m,{0}.tracking_error_max_m,{0}.root_height_m,"
-        "{0}.contacts,{0}.kinetic_energy_j",
+        "{0}.contacts,{0}.kinetic_energy_j,{0}.supported,{0}.residual_force_n,"
+        "{0}.residual_torque_nm",
         n);
+    // per foot: the simulated foot on the ground, its lowest point, the capture's foot on its
+    // floor (the target's, within control::kFootContactHeight)
+    for (const char* foot : {"foot_l", "foot_r"}) {
+      csv += fmt::format(",{0}.{1}.contact,{0}.{1}.touch,{0}.{1}.height_m,{0}.{1}.capture_contact",
+                         n, foot);
+    }
     for (const anim::Body& b : sim->spec().characters[c].body.bodies) {
       csv += fmt::format(",{}.y.{}", n, b.name);
     }
@@ -218,8 +271,14 @@ int RunScene(const RunArgs& args) {
     csv += fmt::format("{:.4f}", sim->time());
     for (int c = 0; c < sim->num_characters(); ++c) {
       const control::CharacterMetrics& m = sim->metrics(c);
-      csv += fmt::format(",{:.5f},{:.5f},{:.4f},{},{:.3f}", m.tracking_error_mean,
-                         m.tracking_error_max, m.root_height, m.contacts, m.kinetic_energy);
+      csv +=
+          fmt::format(",{:.5f},{:.5f},{:.4f},{},{:.3f},{:d},{:.2f},{:.2f}", m.tracking_error_mean,
+                      m.tracking_error_max, m.root_height, m.contacts, m.kinetic_energy,
+                      m.supported, m.residual_force.norm(), m.residual_torque.norm());
+      for (int side = 0; side < 2; ++side) {
+        csv += fmt::format(",{:d},{:d},{:.4f},{:d}", m.foot_contact[side], m.foot_touch[side],
+                           m.foot_height[side], m.target_foot_contact[side]);
+      }
       for (double y : m.y) csv += fmt::format(",{:.4f}", y);
       for (double e : m.body_errors) csv += fmt::format(",{:.5f}", e);
       for (double d : m.grip_distances) csv += fmt::format(",{:.5f}", d);
@@ -270,6 +329,15 @@ int RunScene(const RunArgs& args) {
   double next_frame = 0;
   const bool progress = !args.quiet && !args.json && ::isatty(STDERR_FILENO);
   int last_percent = -1;
+  for (int c = 0; c < sim->num_characters(); ++c) {
+    recorded[c].initial_kinetic_energy = sim->metrics(c).kinetic_energy;
+    recorded[c].initial_target_kinetic_energy = sim->metrics(c).target_kinetic_energy;
+    const control::CapturePreparation& p = sim->spec().characters[c].preparation;
+    if (p.leading_frames > 0 && !args.quiet) {
+      std::fprintf(stderr, "%s: skipped the capture's first %d frames (%.3f s): a pasted-on pose\n",
+                   sim->spec().characters[c].name.c_str(), p.leading_frames, p.leading_time);
+    }
+  }
   record_events();
   record_frame();
   next_frame += frame_interval;
@@ -347,6 +415,7 @@ int RunScene(const RunArgs& args) {
                           {"fell", sim->metrics(c).has_fallen},
                           {"falls", r.falls},
                           {"divergences", r.divergences},
+                          {"support", HonestySummary(*sim, c, r)},
                           {"bvh", (out / (name + ".bvh")).string()},
                           {"glb", (out / (name + ".glb")).string()}});
   }
@@ -372,6 +441,24 @@ int RunScene(const RunArgs& args) {
     return Fail(st.error().message());
   }
 #endif
+  // what the summary line does not say: a motion that ended early, a character left to physics
+  for (int c = 0; c < sim->num_characters(); ++c) {
+    if (args.quiet) break;
+    const control::CharacterTotals& t = sim->totals(c);
+    const std::string& name = sim->spec().characters[c].name;
+    if (t.motion_end_time >= 0) {
+      std::fprintf(stderr,
+                   "%s: the motion ended at %.2f s, before the scene's %.2f s: its last "
+                   "pose was held\n",
+                   name.c_str(), t.motion_end_time, sim->time());
+    }
+    if (t.released_time > 0) {
+      std::fprintf(stderr,
+                   "%s: touched nothing for longer than its motion flies (%.2f s): left "
+                   "to physics for %.2f s\n",
+                   name.c_str(), t.longest_unsupported, t.released_time);
+    }
+  }
   if (args.json) {
     std::printf("%s\n", summary.dump(2).c_str());
   } else {

@@ -8,6 +8,7 @@
 #include <span>
 
 #include "character.h"
+#include "tandem/anim/floor.h"
 #include "tandem/anim/kinematics.h"
 #include "tandem/anim/retarget.h"
 #include "tandem/anim/sampling.h"
@@ -31,8 +32,12 @@ control::KdParams KdFromScene(const io::SceneKd& s, const anim::BodyModel& body)
   control::KdParams kd;
   kd.fixed_y = s.y;
   kd.support.alpha = s.alpha;
-  kd.support.airborne = s.airborne == "from_root" ? control::AirborneRule::kFromRoot
-                                                  : control::AirborneRule::kPureDynamic;
+  kd.support.airborne = s.airborne == "pure_dynamic" ? control::AirborneRule::kPureDynamic
+                                                     : control::AirborneRule::kFromRoot;
+  // "hold": the virtual support for as long as the character is airborne
+  if (s.airborne == "hold") kd.max_unsupported_time = std::numeric_limits<double>::infinity();
+  if (s.max_unsupported) kd.max_unsupported_time = *s.max_unsupported;
+  kd.through_supports = s.through_supports;
   kd.k_p = s.kp;
   kd.d_p = s.dp;
   kd.max_force = s.max_force;
@@ -71,17 +76,6 @@ double FacingYaw(const anim::BodyModel& body, std::span<const Transform> world) 
                     world[body.body(anim::Segment::kThighRight).joint].translation;
   const Vec3 forward = Vec3(left.x(), left.y(), 0).cross(Vec3::UnitZ());
   return std::atan2(forward.y(), forward.x());
-}
-
-// Moves every frame of a motion by a world transform (joint 0 is in the world frame).
-void MoveMotion(anim::Motion& motion, const Transform& move) {
-  auto t = motion.translation_frames();
-  auto r = motion.rotation_frames();
-  for (int f = 0; f < motion.num_frames; ++f) {
-    const Transform moved = move * Transform{r(f, 0), t(f, 0)};
-    t(f, 0) = moved.translation;
-    r(f, 0) = moved.rotation.normalized();
-  }
 }
 
 // [s] The first scene time at which the simulation plays motion time m of the character's motion
@@ -215,21 +209,21 @@ Result<BuiltLs> BuildLs(const io::SceneLs& ls, const control::CharacterSetup& se
   const Vec3 pivot = example_w[spec.body.bodies[0].joint].translation;
   const double turn = FacingYaw(spec.body, performer_w) - FacingYaw(spec.body, example_w);
   const Quat yaw(Eigen::AngleAxisd(turn, Vec3::UnitZ()));
-  MoveMotion(spec.example, Transform{yaw, pivot - yaw * pivot});
+  anim::MoveMotion(spec.example, Transform{yaw, pivot - yaw * pivot});
   const auto anchor = std::find_if(spec.constraints.begin(), spec.constraints.end(),
                                    [](const control::LsConstraint& c) { return c.target_w; });
   if (anchor != spec.constraints.end()) {
     const int joint = spec.body.body(anchor->effector).joint;
     const auto at_w =
         anim::ForwardKinematics(spec.skeleton, anim::SampleMotion(spec.example, anchor->start));
-    MoveMotion(spec.example,
-               Transform{Quat::Identity(), *anchor->target_w - at_w[joint].translation});
+    anim::MoveMotion(spec.example,
+                     Transform{Quat::Identity(), *anchor->target_w - at_w[joint].translation});
   } else {
     example_w = anim::ForwardKinematics(spec.skeleton, spec.example.frame(0));
     const Vec3 shift = performer_w[spec.body.bodies[0].joint].translation -
                        example_w[spec.body.bodies[0].joint].translation;
     const double floor = anim::EstimateFloorHeight(spec.body, spec.example);
-    MoveMotion(spec.example, Transform{Quat::Identity(), Vec3(shift.x(), shift.y(), -floor)});
+    anim::MoveMotion(spec.example, Transform{Quat::Identity(), Vec3(shift.x(), shift.y(), -floor)});
   }
   return BuiltLs{std::move(spec), part_start, std::move(action_name)};
 }
@@ -295,10 +289,9 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
                                                         : control::ControllerKind::kKd;
     setup.kd = KdFromScene(c.kd, setup.body);
     out.file_scales.push_back(loaded->file_scale);
-    // a performer's frames land where the scene puts the capture: floor to z = 0, then the turn
-    // and the offset (control::PlaceMotion)
-    out.placements.push_back(Transform{Quat(Eigen::AngleAxisd(c.yaw, Vec3::UnitZ())), c.offset} *
-                             Transform{Quat::Identity(), Vec3(0, 0, -loaded->floor_height)});
+    // a performer's frames land where the scene puts the capture: floor levelled onto z = 0,
+    // then the turn and the offset (control::PlaceMotion)
+    out.placements.push_back(setup.preparation.placement);
     // grips: the segment's body holds on at its joint (a hand at the wrist)
     for (std::size_t g = 0; g < c.grips.size(); ++g) {
       const io::SceneGrip& grip = c.grips[g];

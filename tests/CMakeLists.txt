@@ -10,6 +10,7 @@ tandem_add_test(core_test SOURCES core/math_test.cpp core/error_test.cpp LIBS ta
 tandem_add_test(anim_test
   SOURCES anim/kinematics_test.cpp anim/sampling_test.cpp anim/velocity_test.cpp
           anim/heading_test.cpp anim/body_model_test.cpp anim/contacts_test.cpp anim/ik_test.cpp
+          anim/floor_test.cpp
   LIBS tandem::anim tandem::io)
 tandem_add_test(io_test
   SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "tandem/anim/ik.h"
 #include "tandem/control/stable_pd.h"
+#include "tandem/control/support_routing.h"
 
 namespace tandem::control {
 namespace {
@@ -18,6 +20,14 @@ double TransverseInertia(const anim::Body& body) {
 // [kg m^2] the smallest principal moment (about a capsule's long axis, m r^2 / 2): the axis on
 // which a stiff or damped orientation servo goes unstable first.
 double AxialInertia(const anim::Body& body) { return 0.5 * body.mass * body.radius * body.radius; }
+
+// A body whose contacts press with this share of the character's weight is held by them: its own
+// servo drops (KdParams::through_supports); a lighter touch, proportionally less. One that presses
+// with less than kSupportLoad of it bears none of the routed wrenches (a foot lifting off).
+constexpr double kRoutingLoad = 0.2;
+constexpr double kSupportLoad = 0.02;
+constexpr double kLoadSmoothing = 0.02;  // [s] of the contacts' load (they flicker per step)
+constexpr double kPlacementFade = 0.15;  // [s] a lifted foot's placement offset fades over
 
 // [m] an upper bound of the distance from a body's frame origin to any point of its geometry, so
 // that bodies far above the ground skip the exact lowest-point test.
@@ -41,7 +51,8 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
       parents_(BodyParents(model)),
       rule_(parents_),
       filter_(params.support.smoothing_time),
-      hits_(parents_, params.hit_response) {
+      hits_(parents_, params.hit_response),
+      router_(model) {
   const int n = model.num_bodies();
   for (const anim::Body& body : model.bodies) {
     CartesianServoParams servo;
@@ -74,6 +85,13 @@ KdController::KdController(const anim::BodyModel& model, const KdParams& params)
   y_target_.assign(n, 0.0);
   supports_ = std::make_unique<bool[]>(n);
   impulses_.assign(n, 0.0);
+  load_.assign(n, 0.0);
+  load_smoothed_.assign(n, 0.0);
+  wrenches_.assign(n, Wrench{});
+  points_l_.resize(n);
+  points_step_.resize(n);
+  weight_ = 0;
+  for (const anim::Body& body : model.bodies) weight_ += body.mass * 9.81;
 }
 
 void KdController::Apply(physics::World& world, int c, const physics::KinematicState& target,
@@ -101,11 +119,24 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
   }
   std::fill(impulses_.begin(), impulses_.end(), 0.0);
   const double dt = world.spec().timestep;
+  bool touching = false;  // a real support: a contact with the ground or a fixed object, a grip
+  std::fill(load_.begin(), load_.end(), 0.0);
+  ++step_;
   for (const physics::Contact& contact : contacts) {
     for (const auto& [self, other] : {std::pair{contact.a, contact.b}, {contact.b, contact.a}}) {
       if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
       if (IsSupport(other, world.spec())) {
         supports_[self.body] = true;
+        touching = true;
+        load_[self.body] += std::abs(contact.force_w.dot(contact.normal_w));
+        // where it touches, kept in the body's frame for the steps its contacts skip
+        std::vector<Vec3>& points = points_l_[self.body];
+        if (points_step_[self.body] != step_) points.clear();
+        points_step_[self.body] = step_;
+        if (points.size() < 8) {
+          const Transform& frame = state.bodies.bodies_w[self.body];
+          points.push_back(frame.rotation.conjugate() * (contact.position_w - frame.translation));
+        }
       } else if (other.kind != physics::ContactSide::Kind::kGround) {
         impulses_[self.body] += contact.force_w.norm() * dt;  // a hit
       }
@@ -117,16 +148,38 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
   for (std::size_t g = 0; g < grips.size(); ++g) {
     if (grips[g].character == c && world.grip_active(static_cast<int>(g))) {
       supports_[grips[g].body] = true;
+      touching = true;
+      load_[grips[g].body] = std::numeric_limits<double>::infinity();  // a grip holds on
     }
+  }
+  unsupported_time_ = touching ? 0.0 : unsupported_time_ + dt;
+  // the solver's contacts of a standing foot come and go from step to step (one to four corners
+  // of its box, with the force moving between them): what a support carries is its load over
+  // kLoadSmoothing, so the routed torques do not chatter with them
+  const double keep = std::exp(-dt / kLoadSmoothing);
+  for (int b = 0; b < n; ++b) {
+    load_smoothed_[b] = std::isinf(load_[b]) ? load_[b]
+                        : std::isinf(load_smoothed_[b])
+                            ? load_[b]
+                            : keep * load_smoothed_[b] + (1 - keep) * load_[b];
   }
   hits_.Update(impulses_, dt);
   const auto gain_scale = hits_.gain_scale();
+  // through the supports, under the support rule (KdParams::through_supports)
+  const bool routed = params_.through_supports && !params_.fixed_y;
+  const physics::KinematicState& goal = routed ? PlaceFeet(target, state, dt) : target;
 
-  // KD weights: fixed, or Eq. 8 smoothed over time, then the per-body overrides
+  // KD weights: fixed, or Eq. 8 smoothed over time, then the per-body overrides; the airborne
+  // rule's virtual support lets go of a character unsupported for too long
+  const double allowance =
+      params_.max_unsupported_time.value_or(std::numeric_limits<double>::infinity());
+  released_ = !touching && unsupported_time_ > allowance;
   if (params_.fixed_y) {
     std::fill(y_.begin(), y_.end(), std::clamp(*params_.fixed_y, 0.0, 1.0));
   } else {
-    rule_.Weights(supports(), params_.support, {}, y_target_);
+    SupportRuleParams rule = params_.support;
+    if (released_) rule.airborne = AirborneRule::kPureDynamic;
+    rule_.Weights(supports(), rule, {}, y_target_);
     const auto smoothed = filter_.Update(y_target_, dt);
     std::copy(smoothed.begin(), smoothed.end(), y_.begin());
   }
@@ -149,35 +202,39 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
   for (int b = 0; b < n; ++b) {
     const anim::Body& body = model.bodies[b];
     // servo at the centre of mass: the force then makes no torque about it
-    const Transform& t_w = target.bodies_w[b];
+    const Transform& t_w = goal.bodies_w[b];
     const Vec3 t_com_offset = t_w.rotation * body.com;
-    BodyState wanted{
-        t_w.translation + t_com_offset, t_w.rotation,
-        target.linear_velocities_w[b] + target.angular_velocities_w[b].cross(t_com_offset),
-        target.angular_velocities_w[b]};
+    BodyState wanted{t_w.translation + t_com_offset, t_w.rotation,
+                     goal.linear_velocities_w[b] + goal.angular_velocities_w[b].cross(t_com_offset),
+                     goal.angular_velocities_w[b]};
     const Transform& s_w = state.bodies.bodies_w[b];
     const Vec3 s_com_offset = state.com_positions_w[b] - s_w.translation;
     BodyState current{state.com_positions_w[b], s_w.rotation,
                       state.bodies.linear_velocities_w[b] +
                           state.bodies.angular_velocities_w[b].cross(s_com_offset),
                       state.bodies.angular_velocities_w[b]};
-    if (y_[b] > 0) {
-      Wrench w = CartesianServo(servo_[b], wanted, current, y_[b]);
-      if (params_.feedforward && !target.com_accelerations_w.empty()) {
-        w.force_w += y_[b] * body.mass * (target.com_accelerations_w[b] - world.spec().gravity);
-        w.torque_w += y_[b] * inertia_[b] * target.angular_accelerations_w[b];
-      }
-      world.ApplyBodyForce(c, b, w.force_w);
-      world.ApplyBodyTorque(c, b, w.torque_w);
+    Wrench& w = wrenches_[b];
+    w = Wrench{};
+    // the feed-forward through the supports is the target's inverse dynamics done by the joints
+    // (a muscle's, not an outside force): all of it wherever the character stands on something,
+    // y of it in flight, where it is an outside force as Eq. 5's
+    const double fy = routed && touching ? 1.0 : y_[b];
+    if (y_[b] > 0) w = CartesianServo(servo_[b], wanted, current, y_[b]);
+    // (a target without accelerations, a live performer's, still has its weight)
+    if (fy > 0 && params_.feedforward) {
+      const bool moving = !goal.com_accelerations_w.empty();
+      w.force_w += fy * body.mass *
+                   ((moving ? goal.com_accelerations_w[b] : Vec3::Zero()) - world.spec().gravity);
+      if (moving) w.torque_w += fy * inertia_[b] * goal.angular_accelerations_w[b];
     }
     if (body.parent < 0) continue;
 
     // joint tracker (Eq. 7) on the joint to the parent, in the child frame
-    const Transform& p_w = target.bodies_w[body.parent];
+    const Transform& p_w = goal.bodies_w[body.parent];
     const Quat target_relative = p_w.rotation.conjugate() * t_w.rotation;
     const Vec3 target_velocity =
         t_w.rotation.conjugate() *
-        (target.angular_velocities_w[b] - target.angular_velocities_w[body.parent]);
+        (goal.angular_velocities_w[b] - goal.angular_velocities_w[body.parent]);
     if (stable_pd) {
       // gather the joint-space problem; ApplyStablePd solves it for all joints at once
       const int i = world.JointDofIndex(c, b);
@@ -214,6 +271,131 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
     }
   }
   if (stable_pd) ApplyStablePd(world, c);
+  ApplyServoWrenches(world, c, state);
+}
+
+// Where a foot the ground holds is not where its target is (it came down early or late, a step
+// short or long, and the target foot swings on while the ground stops the simulated one), the
+// servos of its shank and thigh would pull the leg towards a pose the planted foot cannot take,
+// and through the supports ask the ground for the impossible. While the foot is held, its
+// target is where it stands (the horizontal offset taken each step) and the leg's targets follow
+// by a two-bone solve from the target hip; once it lifts, the offset fades over kPlacementFade,
+// so the swing returns to the capture's.
+const physics::KinematicState& KdController::PlaceFeet(const physics::KinematicState& target,
+                                                       const physics::CharacterState& state,
+                                                       double dt) {
+  const anim::BodyModel& model = *model_;
+  adapted_ = target;
+  for (int side = 0; side < 2; ++side) {
+    const bool left = side == 0;
+    const int foot = model.segment_to_body[static_cast<int>(left ? anim::Segment::kFootLeft
+                                                                 : anim::Segment::kFootRight)];
+    const int shank = model.bodies[foot].parent;
+    const int thigh = model.bodies[shank].parent;
+    Vec3& offset = placement_offset_[side];
+    const bool held = load_smoothed_[foot] > 0.5 * kRoutingLoad * weight_;
+    if (held) {
+      offset = state.bodies.bodies_w[foot].translation - target.bodies_w[foot].translation;
+      offset.z() = 0;
+    } else {
+      offset *= std::exp(-dt / kPlacementFade);
+    }
+    placed_[side] = held;
+    if (offset.squaredNorm() < 1e-6) continue;
+    Transform& t = adapted_.bodies_w[thigh];
+    Transform& k = adapted_.bodies_w[shank];
+    Transform& f = adapted_.bodies_w[foot];
+    const anim::Body& knee = model.bodies[shank];
+    const Vec3 axis = knee.kind == anim::BodyJointKind::kHinge
+                          ? Vec3(k.rotation * knee.hinge_axis)
+                          : Vec3((t.translation - k.translation)
+                                     .cross(f.translation - k.translation)
+                                     .normalized());
+    if (!axis.allFinite()) continue;
+    const anim::TwoBoneTurns turns = anim::SolveTwoBone(t.translation, k.translation, f.translation,
+                                                        axis, f.translation + offset);
+    const auto about = [](const Quat& q, const Vec3& pivot, const Transform& x) {
+      return Transform{q * x.rotation, pivot + q * (x.translation - pivot)};
+    };
+    const Quat foot_rotation = f.rotation;
+    k = about(turns.knee, k.translation, k);
+    f = about(turns.knee, k.translation, f);
+    k = about(turns.hip, t.translation, k);
+    f = about(turns.hip, t.translation, f);
+    t = about(turns.hip, t.translation, t);
+    f.rotation = foot_rotation;
+  }
+  return adapted_;
+}
+
+// The servos' wrenches onto the character: through its supports (KdParams::through_supports,
+// support_routing.h), or from outside each body as Eq. 5 has it; what is from outside is the
+// residual.
+void KdController::ApplyServoWrenches(physics::World& world, int c,
+                                      const physics::CharacterState& state) {
+  const int n = static_cast<int>(y_.size());
+  supports_list_.clear();
+  if (params_.through_supports && !params_.fixed_y) {
+    for (int b = 0; b < n; ++b) {
+      if (!(load_smoothed_[b] > kSupportLoad * weight_)) continue;
+      Support s{.body = b, .load = load_smoothed_[b], .grip = std::isinf(load_smoothed_[b])};
+      if (s.grip) {
+        for (const physics::GripSpec& g : world.spec().grips) {
+          if (g.character == c && g.body == b) {
+            s.points_w.push_back(state.bodies.bodies_w[b].Apply(g.anchor_l));
+            break;
+          }
+        }
+      } else {
+        // where its centre of pressure may go: a sole's whole bottom face (the corners of its box
+        // below the foot's frame, on the floor), else where the body touches. A foot on its toe
+        // still has its heel to come down on: the router's torque then turns it flat, where
+        // the toe's contacts alone would keep it on its toe.
+        const Transform& frame = state.bodies.bodies_w[b];
+        const anim::Body& body = model_->bodies[b];
+        if (body.box) {
+          const Quat r = frame.rotation * body.box_rotation;
+          const Vec3 centre = frame.Apply(body.box_center);
+          for (int i = 0; i < 4; ++i) {
+            const Vec3 corner(i & 1 ? 1 : -1, i & 2 ? 1 : -1, -1);
+            s.points_w.push_back(centre + r * corner.cwiseProduct(body.box_half_extents));
+          }
+        } else {
+          for (const Vec3& p : points_l_[b]) s.points_w.push_back(frame.Apply(p));
+        }
+        if (s.points_w.empty()) continue;
+        // a body the ground holds needs no servo of its own
+        const double held = std::min(1.0, s.load / (kRoutingLoad * weight_));
+        wrenches_[b].force_w *= 1 - held;
+        wrenches_[b].torque_w *= 1 - held;
+      }
+      supports_list_.push_back(std::move(s));
+    }
+  }
+  residual_force_.setZero();
+  residual_torque_.setZero();
+  if (supports_list_.empty()) {
+    for (int b = 0; b < n; ++b) {
+      const Wrench& w = wrenches_[b];
+      if (w.force_w.isZero() && w.torque_w.isZero()) continue;
+      world.ApplyBodyForce(c, b, w.force_w);
+      world.ApplyBodyTorque(c, b, w.torque_w);
+      residual_force_ += w.force_w;
+      residual_torque_ += w.torque_w + (state.com_positions_w[b] - state.com).cross(w.force_w);
+    }
+    return;
+  }
+  router_.Route(wrenches_, state, supports_list_, world.spec().ground_friction, routed_);
+  for (int b = 1; b < n; ++b) {
+    const Vec3& t = routed_.joint_torques_w[b];
+    if (!t.isZero())
+      world.ApplyJointTorque(c, b, state.bodies.bodies_w[b].rotation.conjugate() * t);
+  }
+  world.ApplyBodyForce(c, 0, routed_.residual_force_w);
+  world.ApplyBodyTorque(c, 0, routed_.residual_torque_w);
+  residual_force_ = routed_.residual_force_w;
+  residual_torque_ = routed_.residual_torque_w +
+                     (state.com_positions_w[0] - state.com).cross(routed_.residual_force_w);
 }
 
 // Stable PD (Tan, Liu and Turk 2011) over all joints at once, then each joint clamped to its

@@ -7,16 +7,43 @@
 #include <limits>
 
 #include "tandem/anim/kinematics.h"
+#include "tandem/anim/loop.h"
 #include "tandem/anim/sampling.h"
 #include "tandem/core/assert.h"
 
 namespace tandem::control {
 namespace {
 
-constexpr double kFallHeight = 0.5;  // [m] the pelvis below this has fallen (if the target's not)
 // [s] a body out of touch this long touches anew (contact_begin): the solver's contacts of a
 // resting foot come and go every few milliseconds, a lifted foot stays up for 0.3 s or more
 constexpr double kContactGap = 0.1;
+// [s] the airborne rule's virtual support holds a character that touches nothing for as long as
+// its motion's own longest flight, at most this (no human flight under gravity lasts a second:
+// it would need a 1.2 m jump), plus kUnsupportedMargin for the solver's contacts of a walking
+// foot, which come and go
+constexpr double kLongestFlight = 1.0;
+constexpr double kUnsupportedMargin = 0.15;
+
+// [m] the pelvis's height above the soles in the body model's reference pose (standing)
+double StandingPelvisHeight(const anim::BodyModel& body) {
+  std::vector<Transform> frame(body.bodies.size());
+  double lowest = 0;
+  for (std::size_t b = 0; b < body.bodies.size(); ++b) {
+    const anim::Body& part = body.bodies[b];
+    if (part.parent >= 0) {
+      frame[b] = frame[part.parent] * Transform{part.rotation_in_parent, part.position_in_parent};
+    }
+    lowest = std::min(lowest, anim::LowestPoint(part, frame[b]));
+  }
+  return -lowest;
+}
+
+// the bodies on which a character lies when it is down, and how far above the ground the
+// target's may be for a touch to mean a fall [m]
+constexpr anim::Segment kTrunkParts[] = {anim::Segment::kPelvis, anim::Segment::kAbdomen,
+                                         anim::Segment::kThorax, anim::Segment::kHead};
+constexpr int kNumTrunkParts = 4;
+constexpr double kTrunkClearance = 0.25;
 
 bool InvolvesCharacter(const physics::Contact& c, int character) {
   return (c.a.kind == physics::ContactSide::Kind::kCharacter && c.a.index == character) ||
@@ -26,18 +53,17 @@ bool InvolvesCharacter(const physics::Contact& c, int character) {
 }  // namespace
 
 anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body, double yaw,
-                         const Vec3& offset) {
+                         const Vec3& offset, CapturePreparation* report) {
   anim::Motion out = motion;
-  const double floor = anim::EstimateFloorHeight(body, motion);
+  const anim::Floor floor = anim::FitFloor(body, motion);
+  anim::MoveMotion(out, floor.level);
+  const anim::Planting planting = anim::PlantFeet(body, out);
   const Transform place{Quat(Eigen::AngleAxisd(yaw, Vec3::UnitZ())), offset};
-  auto t = out.translation_frames();
-  auto r = out.rotation_frames();
-  for (int f = 0; f < out.num_frames; ++f) {
-    // joint 0 is in the world frame: moving it moves the whole character
-    const Transform root{r(f, 0), t(f, 0) - Vec3(0, 0, floor)};
-    const Transform placed = place * root;
-    t(f, 0) = placed.translation;
-    r(f, 0) = placed.rotation;
+  anim::MoveMotion(out, place);
+  if (report) {
+    report->floor = floor;
+    report->planting = planting;
+    report->placement = place * floor.level;
   }
   return out;
 }
@@ -53,9 +79,10 @@ Result<CharacterSetup> PrepareCharacter(std::string name, const anim::Motion& ca
                   : capture;
   auto body = anim::BuildBodyModel(motion, options);
   if (!body) return body.error();
-  CharacterSetup setup{.name = std::move(name),
-                       .motion = PlaceMotion(motion, *body, yaw, offset),
-                       .body = std::move(*body)};
+  CharacterSetup setup{.name = std::move(name), .body = std::move(*body)};
+  setup.preparation.leading_frames = leading;
+  setup.preparation.leading_time = leading / capture.frame_rate;
+  setup.motion = PlaceMotion(motion, setup.body, yaw, offset, &setup.preparation);
   return setup;
 }
 
@@ -115,6 +142,22 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   Simulation sim(std::move(spec), std::move(*world));
   const int n = sim.num_characters();
   sim.metrics_.resize(n);
+  sim.totals_.resize(n);
+  sim.loop_displacements_.assign(n, Transform::Identity());
+  for (int c = 0; c < n; ++c) {
+    CharacterSetup& setup = sim.spec_.characters[c];
+    sim.standing_heights_.push_back(StandingPelvisHeight(setup.body));
+    // a looping motion carries its travel over from cycle to cycle, its seam blended
+    if (setup.loop && setup.motion.num_frames > 2) {
+      sim.loop_displacements_[c] = anim::MakeLoopable(setup.motion, setup.body.bodies[0].joint);
+    }
+    // the virtual support of the airborne rule holds no longer than the motion flies
+    if (setup.controller == ControllerKind::kKd && !setup.kd.max_unsupported_time) {
+      const double flight = anim::DetectFootContacts(setup.body, setup.motion, kFootContactHeight)
+                                .LongestFlight(setup.motion.frame_rate);
+      setup.kd.max_unsupported_time = std::min(flight, kLongestFlight) + kUnsupportedMargin;
+    }
+  }
   sim.targets_.resize(n);
   sim.tracks_.resize(n);
   sim.external_.resize(n);
@@ -138,8 +181,9 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
     }
     sim.last_touch_.emplace_back(setup.body.num_bodies(), -std::numeric_limits<double>::infinity());
     sim.last_support_.push_back(sim.last_touch_.back());
-    // start on the motion, moving as it moves
-    sim.targets_[c] = physics::SampleKinematicState(setup.body, setup.motion, sim.MotionTime(c, 0));
+    // start on the motion, moving as it moves there: the same track the steps follow, so the
+    // first step's target continues the start's velocities
+    sim.tracks_[c].Sample(setup.body, setup.motion, sim.MotionTime(c, 0), sim.targets_[c]);
     sim.world_.SetKinematicTarget(c, sim.targets_[c]);
     sim.world_.SetCharacterState(c, sim.targets_[c]);
     sim.world_.SetKinematic(c, setup.controller == ControllerKind::kKinematic);
@@ -158,6 +202,40 @@ double Simulation::MotionTime(int c, double t) const {
   if (setup.loop && duration > 0) m = std::fmod(m, duration);
   return std::clamp(m, 0.0, duration);
 }
+
+int Simulation::MotionCycle(int c, double t) const {
+  const CharacterSetup& setup = spec_.characters[c];
+  const double duration = setup.motion.duration();
+  if (!setup.loop || !(duration > 0)) return 0;
+  return std::max(0, static_cast<int>(std::floor((setup.start + t) / duration)));
+}
+
+Transform Simulation::CycleDisplacement(int c, double t) const {
+  return anim::RepeatDisplacement(loop_displacements_[c], MotionCycle(c, t));
+}
+
+namespace {
+
+// The target moved by a loop cycle's displacement: positions and frames turned and shifted,
+// velocities and accelerations turned.
+void Displace(const Transform& move, physics::KinematicState& s) {
+  for (Transform& b : s.bodies_w) b = move * b;
+  for (auto* v : {&s.linear_velocities_w, &s.angular_velocities_w, &s.com_accelerations_w,
+                  &s.angular_accelerations_w}) {
+    for (Vec3& x : *v) x = move.rotation * x;
+  }
+}
+
+// A held pose stands still: the velocities and accelerations of the clip's last frames are not
+// the target's once it stops there.
+void Stop(physics::KinematicState& s) {
+  for (auto* v : {&s.linear_velocities_w, &s.angular_velocities_w, &s.com_accelerations_w,
+                  &s.angular_accelerations_w}) {
+    std::fill(v->begin(), v->end(), Vec3::Zero());
+  }
+}
+
+}  // namespace
 
 void Simulation::Step() {
   const double t_next = world_.time() + spec_.timestep;
@@ -189,6 +267,20 @@ void Simulation::Step() {
       targets_[c] = *external_[c];
     } else {
       tracks_[c].Sample(setup.body, setup.motion, MotionTime(c, t_next), targets_[c]);
+      if (setup.loop) {
+        if (const int cycle = MotionCycle(c, t_next); cycle > 0) {
+          Displace(anim::RepeatDisplacement(loop_displacements_[c], cycle), targets_[c]);
+        }
+      } else if (setup.start + t_next > setup.motion.duration()) {
+        Stop(targets_[c]);
+        if (totals_[c].motion_end_time < 0) {
+          totals_[c].motion_end_time = t_next;
+          events_.push_back(
+              {"motion_end", t_next, setup.name,
+               fmt::format("the motion ({:.2f} s from {:.2f} s) ended: its last pose is held",
+                           setup.motion.duration() - setup.start, setup.start)});
+        }
+      }
     }
     world_.SetKinematicTarget(c, targets_[c]);
     if (controllers_[c] && !world_.kinematic(c)) {
@@ -302,6 +394,7 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   m.root_height = s.bodies.bodies_w[0].translation.z();
   m.target_root_height = target.bodies_w[0].translation.z();
   m.kinetic_energy = s.kinetic_energy;
+  m.target_kinetic_energy = world_.KineticEnergy(c, target);
   m.grip_errors.resize(setup.grips.size());
   m.grip_distances.resize(setup.grips.size());
   for (std::size_t g = 0; g < setup.grips.size(); ++g) {
@@ -318,19 +411,59 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   } else {
     m.y.assign(n, setup.controller == ControllerKind::kKinematic ? 1.0 : 0.0);
   }
+  // what holds it up besides its joints and contacts: the servos and the grips
+  const bool kinematic = world_.kinematic(c);
+  m.residual_force.setZero();
+  m.residual_torque.setZero();
+  if (controllers_[c] && !kinematic) {
+    m.residual_force = controllers_[c]->residual_force();
+    m.residual_torque = controllers_[c]->residual_torque();
+  }
+  m.grip_force.setZero();
+  bool gripped = false;
+  for (std::size_t g = 0; g < setup.grips.size(); ++g) {
+    const int grip = first_grip_[c] + static_cast<int>(g);
+    if (!world_.grip_active(grip)) continue;
+    gripped = true;
+    const Vec3 f = world_.GripForce(grip);
+    m.grip_force += f;
+    m.residual_force += f;
+    m.residual_torque += (world_.GripPoint(grip) - s.com).cross(f);
+  }
 
   // contacts begun, per body
   std::vector<bool>& touching = touching_[c];
   std::vector<physics::ContactSide>& with = touched_[c];
   touching.assign(n, false);
   with.resize(n);
+  bool supported = gripped;
+  std::array<bool, kNumTrunkParts> trunk_down{};
   for (const physics::Contact& k : contacts) {
     for (const auto& [self, other] : {std::pair{k.a, k.b}, {k.b, k.a}}) {
       if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
       touching[self.body] = true;
       with[self.body] = other;
-      if (IsSupport(other, world_.spec())) last_support_[c][self.body] = world_.time();
+      if (!IsSupport(other, world_.spec())) continue;
+      last_support_[c][self.body] = world_.time();
+      supported = true;
+      for (int i = 0; i < kNumTrunkParts; ++i) {
+        trunk_down[i] =
+            trunk_down[i] || self.body == body.segment_to_body[static_cast<int>(kTrunkParts[i])];
+      }
     }
+  }
+  m.supported = supported && !kinematic;
+  m.unsupported_time = m.supported || kinematic ? 0.0 : m.unsupported_time + spec_.timestep;
+
+  // the feet: the simulated ones on the ground, the target's on its floor
+  for (int side = 0; side < 2; ++side) {
+    const int b = body.segment_to_body[static_cast<int>(side == 0 ? anim::Segment::kFootLeft
+                                                                  : anim::Segment::kFootRight)];
+    m.foot_height[side] = anim::LowestPoint(body.bodies[b], s.bodies.bodies_w[b]);
+    m.target_foot_height[side] = anim::LowestPoint(body.bodies[b], target.bodies_w[b]);
+    m.foot_contact[side] = m.foot_height[side] <= kFootContactHeight;
+    m.foot_touch[side] = world_.time() - last_support_[c][b] <= kFootTouchHold;
+    m.target_foot_contact[side] = m.target_foot_height[side] <= kFootContactHeight;
   }
   const auto name = [&](const physics::ContactSide& other) -> std::string {
     switch (other.kind) {
@@ -352,14 +485,58 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
     }
     last_touch_[c][b] = world_.time();
   }
-  m.fallen = m.root_height < kFallHeight && m.target_root_height >= kFallHeight + 0.1;
+  // down while the target is up: the pelvis low, or the trunk or head on the ground where the
+  // target's is not near it
+  const double standing = standing_heights_[c];
+  const bool target_up = m.target_root_height >= 0.6 * standing;
+  bool trunk_on_ground = false;
+  for (int i = 0; i < kNumTrunkParts; ++i) {
+    const int b = body.segment_to_body[static_cast<int>(kTrunkParts[i])];
+    trunk_on_ground = trunk_on_ground ||
+                      (b >= 0 && trunk_down[i] &&
+                       anim::LowestPoint(body.bodies[b], target.bodies_w[b]) > kTrunkClearance);
+  }
+  m.fallen = target_up && (m.root_height < 0.5 * standing || trunk_on_ground);
   if (m.fallen && !fallen_[c]) {
-    events_.push_back({"fall", world_.time(), setup.name,
-                       fmt::format("pelvis at {:.2f} m, target at {:.2f} m", m.root_height,
-                                   m.target_root_height)});
+    events_.push_back(
+        {"fall", world_.time(), setup.name,
+         fmt::format("pelvis at {:.2f} m, target at {:.2f} m{}", m.root_height,
+                     m.target_root_height, trunk_on_ground ? ", the trunk on the ground" : "")});
   }
   fallen_[c] = fallen_[c] || m.fallen;
   m.has_fallen = fallen_[c];
+
+  // the run's sums
+  CharacterTotals& total = totals_[c];
+  if (world_.time() > 0) {
+    const double dt = spec_.timestep;
+    ++total.steps;
+    total.time += dt;
+    const double residual = m.residual_force.norm();
+    total.residual_impulse += residual * dt;
+    total.residual_force_max = std::max(total.residual_force_max, residual);
+    total.grip_impulse += m.grip_force.norm() * dt;
+    if (!m.supported && !kinematic) total.unsupported_time += dt;
+    total.longest_unsupported = std::max(total.longest_unsupported, m.unsupported_time);
+    if (controllers_[c] && controllers_[c]->released()) {
+      if (total.released_time == 0) {
+        events_.push_back({"unsupported", world_.time(), setup.name,
+                           fmt::format("touched nothing for {:.2f} s, longer than its motion "
+                                       "flies: left to physics",
+                                       controllers_[c]->unsupported_time())});
+      }
+      total.released_time += dt;
+    }
+    for (int side = 0; side < 2; ++side) {
+      if (!m.target_foot_contact[side]) continue;
+      ++total.target_stance_steps[side];
+      total.stance_contact_steps[side] += m.foot_contact[side];
+      total.stance_touch_steps[side] += m.foot_touch[side];
+      total.stance_close_steps[side] += m.foot_height[side] <= 0.01;
+      total.stance_height_sum[side] += m.foot_height[side];
+      total.stance_height_max[side] = std::max(total.stance_height_max[side], m.foot_height[side]);
+    }
+  }
 }
 
 anim::Pose Simulation::SimulatedPose(int c) const {

@@ -57,7 +57,8 @@ constexpr std::string_view kLsRoots[] = {"example", "performer"};
 constexpr std::string_view kLsUnrecognized[] = {"play", "hold"};
 // clang-format off
 constexpr std::string_view kKdKeys[] = {
-    "y", "alpha", "y_overrides", "airborne", "kp", "dp", "max_force", "saturation_s",
+    "y", "alpha", "y_overrides", "airborne", "max_unsupported", "through_supports", "kp", "dp",
+    "max_force", "saturation_s",
     "saturation", "damping", "kq", "dq", "tracker", "strength_scale", "hit_response",
     "hit_relaxed_gain", "hit_recovery_time"};
 // clang-format on
@@ -68,7 +69,7 @@ constexpr std::string_view kLaunchKeys[] = {"time",   "position", "velocity",
                                             "target", "from",     "speed"};
 
 constexpr std::string_view kControllers[] = {"kd", "kinematic", "ragdoll"};
-constexpr std::string_view kAirborne[] = {"pure_dynamic", "from_root"};
+constexpr std::string_view kAirborne[] = {"pure_dynamic", "from_root", "hold"};
 constexpr std::string_view kSaturations[] = {"bounded", "paper"};
 constexpr std::string_view kDampings[] = {"velocity_error", "absolute"};
 constexpr std::string_view kTrackers[] = {"pd", "stable_pd"};
@@ -136,6 +137,8 @@ Status ReadKd(const Locator& locator, const toml::table& table, std::string path
     }
   }
   if (Status s = t.Choice("airborne", kAirborne, &kd->airborne); !s) return s;
+  if (Status s = t.Number("max_unsupported", kNonNegative, &kd->max_unsupported); !s) return s;
+  if (Status s = t.Boolean("through_supports", &kd->through_supports); !s) return s;
   if (Status s = t.Number("kp", kNonNegative, &kd->kp); !s) return s;
   if (Status s = t.Number("dp", kNonNegative, &kd->dp); !s) return s;
   if (Status s = t.Number("max_force", kPositive, &kd->max_force); !s) return s;

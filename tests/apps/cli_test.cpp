@@ -413,6 +413,53 @@ TEST_F(CliTest, ContactEventsAreOnePerTouch) {
   EXPECT_LE(ball, 3);  // thorax, abdomen: each body once
 }
 
+// What `tandem run` says of how a capture was prepared and held (docs/cli.md): the CMU Daz
+// release's pasted rest pose skipped, its sloped floor levelled, the motion's end before the
+// scene's, per-foot contact in metrics.csv, the residual support in the summary.
+TEST_F(CliTest, RunReportsHowTheCaptureWasPreparedAndHeld) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "track.toml";
+  const fs::path walk = tandem::testing::MocapDir() / "cmu_07_01_walk.bvh";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " --motion " + Quote(walk.string()) +
+                          " --duration 3.2 --json -o " + Quote(dir_.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("skipped the capture's first 5 frames"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the motion ended at 2.59 s"), std::string::npos) << r.err;
+  const auto summary = nlohmann::json::parse(r.out);
+  const auto& s = summary["characters"][0]["support"];
+  EXPECT_EQ(s["leading_frames_skipped"].get<int>(), 5);
+  EXPECT_NEAR(s["floor"]["tilt_deg"].get<double>(), 1.06, 0.2);
+  EXPECT_NEAR(s["motion_end_s"].get<double>(), 2.592, 0.01);
+  for (const char* key :
+       {"residual_impulse_ns", "residual_force_max_n", "residual_share", "grip_impulse_ns",
+        "unsupported_s", "released_s", "initial_kinetic_energy_j", "capture_kinetic_energy_j"}) {
+    EXPECT_TRUE(s.contains(key)) << key;
+  }
+  // y = 1 holds the character from outside: the residual is its whole weight and more
+  EXPECT_GT(s["residual_share"].get<double>(), 0.5);
+  EXPECT_LT(s["initial_kinetic_energy_j"].get<double>(),
+            1.5 * s["capture_kinetic_energy_j"].get<double>());
+  for (const char* side : {"left", "right"}) {
+    const auto& foot = s["feet"][side];
+    EXPECT_GT(foot["capture_stance_s"].get<double>(), 1.0) << side;
+    EXPECT_GT(foot["contact_fraction"].get<double>(), 0.8) << side;
+    EXPECT_LT(foot["stance_height_mean_m"].get<double>(), 0.01) << side;
+  }
+  const MetricsCsv csv = ReadMetricsCsv(dir_ / "metrics.csv");
+  ASSERT_GT(csv.rows.size(), 100u);
+  const std::size_t contact = csv.Column("actor.foot_l.contact");
+  const std::size_t capture = csv.Column("actor.foot_l.capture_contact");
+  const std::size_t height = csv.Column("actor.foot_l.height_m");
+  csv.Column("actor.foot_r.touch");
+  csv.Column("actor.residual_force_n");
+  int stance = 0, both = 0;
+  for (const auto& row : csv.rows) {
+    stance += row.at(capture) > 0.5;
+    both += row.at(capture) > 0.5 && row.at(contact) > 0.5 && row.at(height) < 0.02;
+  }
+  EXPECT_GT(stance, 50);
+  EXPECT_GT(both, 0.8 * stance);
+}
+
 TEST_F(CliTest, HangScenarioErrorsNameTheTable) {
   const fs::path examples = tandem::testing::SourceDir() / "examples";
   const fs::path scene = dir_ / "hang.toml";

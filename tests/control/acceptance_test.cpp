@@ -2,11 +2,14 @@
 // whole clips from ../shared/data/mocap.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "mocap_data.h"
 #include "tandem/control/simulation.h"
 #include "tandem/io/bvh.h"
+#include "tandem/physics/world.h"
 
 namespace tandem::control {
 namespace {
@@ -80,6 +83,107 @@ TEST_P(TrackingTest, KinematicLimitTracksWholeClip) {
 INSTANTIATE_TEST_SUITE_P(WalkAndKick, TrackingTest,
                          ::testing::Values("cmu_07_01_walk", "bandai2_walk_normal",
                                            "bandai1_kick_normal"));
+
+// Clean starts: on every shared capture the character starts with the kinetic energy the capture's
+// own motion carries at its start time (within 1.5x), and that is the motion's, not a pasted
+// pose's lead-in: at most 3x what it carries over its first 0.25 s, and 5 J (700 to 21 000 J
+// before on the CMU Daz-friendly files, where a walk has 60).
+TEST(CleanStartTest, StartsWithTheCapturesOwnKineticEnergy) {
+  int checked = 0;
+  double worst = 0;
+  for (const auto& path : tandem::testing::MocapFiles()) {
+    auto clip = io::ReadBvh(path);
+    ASSERT_TRUE(clip.ok()) << clip.error().message();
+    auto setup = PrepareCharacter("actor", clip->motion);
+    if (!setup) continue;  // the parser fixtures have no body
+    const anim::BodyModel body = setup->body;
+    const anim::Motion motion = setup->motion;
+    Simulation sim = Make(std::move(*setup));
+    // what the motion carries over its first 0.25 s, by its median
+    std::vector<double> energy;
+    physics::KinematicTrack track;
+    physics::KinematicState s;
+    for (double t = 0; t <= std::min(0.25, motion.duration()); t += 1.0 / 60) {
+      track.Sample(body, motion, t, s);
+      energy.push_back(sim.world().KineticEnergy(0, s));
+    }
+    const double there = energy.front();
+    std::nth_element(energy.begin(), energy.begin() + energy.size() / 2, energy.end());
+    const double median = energy[energy.size() / 2];
+    const double start = sim.metrics(0).kinetic_energy;
+    EXPECT_LE(start, 1.5 * there) << path.filename();
+    EXPECT_LE(start, 3 * median + 5.0) << path.filename();
+    worst = std::max(worst, start / std::max(there, 1e-3));
+    ++checked;
+  }
+  RecordProperty("worst_ratio", std::to_string(worst));
+  EXPECT_GT(checked, 40);
+}
+
+// Past the motion's end its last pose is held standing still, tracked (y = 1) as well as the
+// motion was: no drag from the last frames' velocities (8 cm before), and the end is an event.
+class HeldEndTest : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(HeldEndTest, HoldsTheLastPoseAsWellAsTheClip) {
+  CharacterSetup setup = Capture(GetParam());
+  setup.kd.fixed_y = 1.0;
+  setup.start = setup.motion.duration() - 0.5;
+  Simulation sim = Make(std::move(setup));
+  int ends = 0;
+  double sum = 0, worst = 0;
+  long steps = 0;
+  while (sim.time() < 2.0) {
+    sim.Step();
+    for (const SimulationEvent& e : sim.TakeEvents()) ends += e.kind == "motion_end";
+    sum += sim.metrics(0).tracking_error_mean;
+    worst = std::max(worst, sim.metrics(0).tracking_error_max);
+    ++steps;
+  }
+  RecordProperty("mean_cm", std::to_string(100 * sum / steps));
+  RecordProperty("max_cm", std::to_string(100 * worst));
+  EXPECT_EQ(ends, 1);
+  EXPECT_NEAR(sim.totals(0).motion_end_time, 0.5, 0.002);
+  EXPECT_LE(sum / steps, 0.02);
+  EXPECT_LE(worst, 0.06);
+  EXPECT_LE(sim.metrics(0).tracking_error_mean, 0.02) << "still held at the end";
+}
+
+INSTANTIATE_TEST_SUITE_P(Walks, HeldEndTest,
+                         ::testing::Values("cmu_07_01_walk", "cmu_12_01_walk",
+                                           "bandai2_walk_normal_001"));
+
+// A looped walk carries its travel over from cycle to cycle (root motion): a minute of it at
+// y = 1 tracks as well as one cycle does, with no jump at the seams (3.2 m of error before,
+// the target teleported back to the start).
+TEST(LoopTest, AMinuteOfALoopedWalk) {
+  CharacterSetup setup = Capture("bandai2_walk-turn-left_normal_001");
+  setup.kd.fixed_y = 1.0;
+  setup.loop = true;
+  const double cycle = setup.motion.duration();
+  Simulation sim = Make(std::move(setup));
+  const Vec3 start = sim.state(0).com;
+  double sum = 0, worst = 0, turned = 0;
+  long steps = 0;
+  double last_heading = 0;
+  while (sim.time() < 60.0) {
+    sim.Step();
+    sum += sim.metrics(0).tracking_error_mean;
+    worst = std::max(worst, sim.metrics(0).tracking_error_max);
+    ++steps;
+    const Vec3 forward = sim.state(0).bodies.bodies_w[0].rotation * Vec3::UnitX();
+    const double heading = std::atan2(forward.y(), forward.x());
+    if (steps > 1) turned += std::remainder(heading - last_heading, 2 * kPi);
+    last_heading = heading;
+  }
+  RecordProperty("mean_cm", std::to_string(100 * sum / steps));
+  RecordProperty("max_cm", std::to_string(100 * worst));
+  EXPECT_EQ(sim.MotionCycle(0, sim.time()), static_cast<int>(60.0 / cycle));
+  EXPECT_LE(sum / steps, 0.02);
+  EXPECT_LE(worst, 0.06);
+  // a walk turning left turns on and on: about as much per cycle as the clip does
+  EXPECT_GT(std::abs(turned), 2 * kPi) << "the heading was not carried over";
+  EXPECT_GT((sim.state(0).com - start).head<2>().norm(), 0.5);
+}
 
 // y = 0 with the joint tracker only: joint torques cannot balance, the character falls in 3 s.
 TEST(RagdollTest, JointTrackingAloneFalls) {
@@ -190,10 +294,12 @@ TEST(StablePdTest, HoldsJointGainsThatExplicitPdCannot) {
   RecordProperty("pd_stiff_max_cm", std::to_string(100 * pd_stiff.max));
   RecordProperty("spd_max_cm", std::to_string(100 * spd.max));
   RecordProperty("spd_stiff_max_cm", std::to_string(100 * spd_stiff.max));
-  // measured: explicit 8.3 cm -> 40 cm when stiffened; stable 3.3 cm -> 1.4 cm
-  EXPECT_GT(pd_stiff.max, 2 * pd.max);
+  // measured: explicit 11.1 cm -> 37.8 cm when stiffened; stable 6.1 cm -> 4.6 cm (the body
+  // falls, y = 0: the figures move by centimetres with millimetres of the feet's geometry, the
+  // ratios do not)
+  EXPECT_GT(pd_stiff.max, 3 * pd.max);
   EXPECT_LT(spd_stiff.max, spd.max);
-  EXPECT_LT(spd_stiff.max, 0.03);
+  EXPECT_LT(spd_stiff.max, 0.06);
   EXPECT_EQ(spd_stiff.divergences, 0);
 }
 

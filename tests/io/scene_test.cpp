@@ -535,7 +535,7 @@ std::vector<Case> Cases() {
       {"UnknownDamping", Replace(kFull, "damping = \"absolute\"", "damping = 1"), 28, 11,
        "character[0].kd.damping must be one of velocity_error, absolute, got an integer"},
       {"UnknownAirborne", Replace(kFull, "airborne = \"from_root\"", "airborne = \"root\""), 22, 12,
-       "must be one of pure_dynamic, from_root, got 'root'"},
+       "must be one of pure_dynamic, from_root, hold, got 'root'"},
       {"UnknownShape", Replace(kFull, "shape = \"sphere\"", "shape = \"cylinder\""), 45, 9,
        "object[0].shape must be one of sphere, box, capsule, got 'cylinder'"},
       {"SizeForOtherShape", Replace(kFull, "shape = \"box\"", "shape = \"box\"\nradius = 0.1"), 68,

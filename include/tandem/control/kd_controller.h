@@ -10,6 +10,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -20,6 +22,7 @@
 #include "tandem/control/hit_response.h"
 #include "tandem/control/joint_tracker.h"
 #include "tandem/control/support.h"
+#include "tandem/control/support_routing.h"
 #include "tandem/physics/world.h"
 
 namespace tandem::control {
@@ -56,7 +59,13 @@ struct KdParams {
   // and lets it collapse (measured on CMU 07_01 walking at alpha 0.5: 13 cm mean tracking error
   // with kPureDynamic, 2.2 cm with kFromRoot)
   SupportRuleParams support{.airborne = AirborneRule::kFromRoot};
-  double support_margin = 0.02;   // [m] a body this close to the ground counts as support
+  double support_margin = 0.02;  // [m] a body this close to the ground counts as support
+  // [s] longest the airborne rule kFromRoot may hold up a character that touches nothing (no
+  // contact with the ground or a fixed object, no grip): past it the character is left to physics
+  // (every y = 0, as kPureDynamic) until it touches again, so a capture whose support is not in
+  // the scene falls instead of floating. Infinity: held for as long as it is airborne. Unset:
+  // control::Simulation derives it from the motion's own flight phases (docs/decisions.md).
+  std::optional<double> max_unsupported_time;
   std::optional<double> fixed_y;  // set: y for every body, the support rule is off
   // Feed-forward (ours, not the paper's): y * (m a_hat - m g) on each body's force and
   // y * I alpha_hat on its torque, the inverse dynamics of the target that the PD servo would
@@ -64,6 +73,16 @@ struct KdParams {
   // no gravity sag; y < 1 keeps its proportional share, as Eq. 5 does.
   bool feedforward = true;
   std::vector<double> y_overrides;  // empty or (nbodies): NaN = rule, else fixed y
+  // Through the supports (ours; docs/kd-control.md, control/support_routing.h): under the
+  // support rule, while the character stands on something (ground, a fixed object, a grip), the
+  // servo wrenches are done by its joints and borne by its supports, as far as the contacts can
+  // bear them (normal force, friction cone, centre of pressure under the sole); only the rest is
+  // applied from outside, at the pelvis, and reported as residual support. The feed-forward is
+  // then the target's whole inverse dynamics (every body's m (a - g), not y of it): the joints'
+  // work of following the motion. A foot the ground holds has its target where it stands, the
+  // leg's targets solved to it. In flight, and under a fixed y, Eq. 5 as written: every wrench
+  // from outside on its body. False: Eq. 5 as written always (the paper's invisible support).
+  bool through_supports = false;
   // a struck body goes limp and recovers (hit_response.h); scales y and the joint torques
   HitResponseParams hit_response;
 };
@@ -86,6 +105,18 @@ class KdController {
   // Which bodies touched the ground (or a static object) at the last Apply (nbodies).
   std::span<const bool> supports() const { return {supports_.get(), y_.size()}; }
   const KdParams& params() const { return params_; }
+  // What the last Apply held the character with that is neither its joints nor its contacts: the
+  // net force [N] of the Cartesian servos and feed-forward on all bodies (world), and their net
+  // torque [N m] about the character's centre of mass. The character's momentum changes by
+  // gravity, contacts, grips and this.
+  const Vec3& residual_force() const { return residual_force_; }
+  const Vec3& residual_torque() const { return residual_torque_; }
+  // [s] how long the character has touched nothing (no ground or fixed-object contact, no grip),
+  // as of the last Apply; 0 while it touches.
+  double unsupported_time() const { return unsupported_time_; }
+  // Whether the last Apply left the airborne character to physics because it had been unsupported
+  // for longer than max_unsupported_time.
+  bool released() const { return released_; }
 
  private:
   const anim::BodyModel* model_;
@@ -108,8 +139,28 @@ class KdController {
     Eigen::VectorXd bias, error, velocity, target_velocity, kp, kd;
   } spd_;
   void ApplyStablePd(physics::World& world, int character);
+  void ApplyServoWrenches(physics::World& world, int character,
+                          const physics::CharacterState& state);
+  const physics::KinematicState& PlaceFeet(const physics::KinematicState& target,
+                                           const physics::CharacterState& state, double dt);
+  std::array<Vec3, 2> placement_offset_{Vec3::Zero(), Vec3::Zero()};  // [m] left, right
+  std::array<bool, 2> placed_{};
+  physics::KinematicState adapted_;  // the target with the held feet where they landed
+  SupportRouter router_;
+  std::vector<Wrench> wrenches_;             // (nbodies) the servos' of this step
+  std::vector<double> load_;                 // (nbodies) [N] its support contacts' normal force
+  std::vector<double> load_smoothed_;        // (nbodies) [N] the same low-passed (inf: a grip)
+  std::vector<std::vector<Vec3>> points_l_;  // (nbodies) where it last touched, body frame
+  std::vector<long> points_step_;            // (nbodies) the step of those points
+  long step_ = 0;
+  double weight_ = 0;                   // [N] the character's weight
+  std::vector<Support> supports_list_;  // scratch of a step
+  RoutedWrenches routed_;
   std::vector<double> y_;
   std::vector<double> y_target_;
+  Vec3 residual_force_ = Vec3::Zero(), residual_torque_ = Vec3::Zero();
+  double unsupported_time_ = 0;
+  bool released_ = false;
   std::unique_ptr<bool[]> supports_;  // (nbodies); bool[] because spans of bool need one
 };
 

@@ -8,6 +8,7 @@
 //   sim->metrics(0).tracking_error_mean;
 #pragma once
 
+#include <array>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "tandem/anim/body_model.h"
+#include "tandem/anim/floor.h"
 #include "tandem/anim/motion.h"
 #include "tandem/control/kd_controller.h"
 #include "tandem/control/ls_policy.h"
@@ -37,12 +39,25 @@ struct GripSetup {
   bool HoldsAt(double t) const { return start <= t && t < end; }  // over [start, end)
 };
 
+// What PlaceMotion and PrepareCharacter did to a capture, for `tandem info` and `tandem run` to
+// report.
+struct CapturePreparation {
+  int leading_frames = 0;   // pasted-on pose frames dropped (anim::LeadingPoseFrames)
+  double leading_time = 0;  // [s] of the capture they took
+  anim::Floor floor;        // the floor the capture was recorded on (anim::FitFloor)
+  anim::Planting planting;  // its resting feet put on that floor (anim::PlantFeet)
+  Transform placement;      // capture coordinates -> world: floor levelled, turned, offset
+};
+
 struct CharacterSetup {
   std::string name;
-  anim::Motion motion;  // the target, placed in the world (see PlaceMotion)
+  anim::Motion motion;             // the target, placed in the world (see PlaceMotion)
+  CapturePreparation preparation;  // how `motion` came from the capture
   anim::BodyModel body;
-  double start = 0;   // [s] motion time at simulation time 0
-  bool loop = false;  // past the end: loop (true) or hold the last pose
+  double start = 0;  // [s] motion time at simulation time 0
+  // past the end: loop (true: each cycle carries on from where the last ended, as root motion
+  // does; the seam blended, anim/loop.h) or hold the last pose, standing still
+  bool loop = false;
   ControllerKind controller = ControllerKind::kKd;
   KdParams kd;
   double joint_damping = 1.0;  // [N m s/rad] passive damping in the model
@@ -76,17 +91,41 @@ struct SimulationSpec {
 };
 
 // The measurements of one character at the current step.
+// [m] a foot whose lowest point is within this of the floor stands on it: in the target (the
+// capture's contact, CharacterMetrics::target_foot_contact) as the KD rule counts a support
+// (KdParams::support_margin)
+inline constexpr double kFootContactHeight = 0.02;
+inline constexpr double kFootTouchHold = 0.02;  // [s]
+
 struct CharacterMetrics {
-  double tracking_error_mean = 0;   // [m] mean over bodies of |com - target com|
-  double tracking_error_max = 0;    // [m] max over bodies
-  double root_height = 0;           // [m] pelvis origin above the ground
-  double target_root_height = 0;    // [m]
-  int contacts = 0;                 // contacts the character is part of
-  double kinetic_energy = 0;        // [J]
-  std::vector<double> y;            // (nbodies) KD weights (1 kinematic, 0 ragdoll)
-  std::vector<double> body_errors;  // (nbodies) [m] |com - target com| per body
-  bool fallen = false;              // the pelvis is below 0.5 m while the target's is not
-  bool has_fallen = false;          // fallen at any step so far
+  double tracking_error_mean = 0;    // [m] mean over bodies of |com - target com|
+  double tracking_error_max = 0;     // [m] max over bodies
+  double root_height = 0;            // [m] pelvis origin above the ground
+  double target_root_height = 0;     // [m]
+  int contacts = 0;                  // contacts the character is part of
+  double kinetic_energy = 0;         // [J]
+  double target_kinetic_energy = 0;  // [J] what the target's motion carries (World::KineticEnergy)
+  std::vector<double> y;             // (nbodies) KD weights (1 kinematic, 0 ragdoll)
+  std::vector<double> body_errors;   // (nbodies) [m] |com - target com| per body
+  // the character is down while its target is not: its pelvis below half its standing height,
+  // or its trunk or head on the ground, with the target's pelvis and trunk up
+  bool fallen = false;
+  bool has_fallen = false;  // fallen at any step so far
+  // the feet, left and right: the simulated foot's lowest point above the ground [m] and whether
+  // it is on the ground (within kFootContactHeight, as the target's: the capture's foot on its
+  // floor), and whether it touches the ground or a fixed object in the solver (within the last
+  // kFootTouchHold: a resting foot's contacts come and go from step to step)
+  std::array<double, 2> foot_height{}, target_foot_height{};
+  std::array<bool, 2> foot_contact{}, target_foot_contact{}, foot_touch{};
+  // what held the character that is neither its joints nor its contacts, in the last step: the
+  // KD servos and feed-forward (KdController::residual_force) and its grips; force [N] (world),
+  // torque [N m] about the centre of mass
+  Vec3 residual_force = Vec3::Zero();
+  Vec3 residual_torque = Vec3::Zero();
+  Vec3 grip_force = Vec3::Zero();  // [N] the grips' part of residual_force
+  // touches the ground or a fixed object, or a grip holds: what carries it honestly
+  bool supported = false;
+  double unsupported_time = 0;  // [s] since it last was supported (0 while it is)
   // (ngrips of the character) [m] each grip's distance from its target while it holds, else NaN
   std::vector<double> grip_errors;
   // (ngrips of the character) [m] each grip's anchor (the wrist) from its target, holding or not:
@@ -94,8 +133,32 @@ struct CharacterMetrics {
   std::vector<double> grip_distances;
 };
 
+// Sums over a run of one character, from the first step on (Simulation::totals).
+struct CharacterTotals {
+  long steps = 0;
+  double time = 0;                 // [s] simulated
+  double residual_impulse = 0;     // [N s] integral of |residual_force| over time
+  double residual_force_max = 0;   // [N] largest |residual_force| of a step
+  double grip_impulse = 0;         // [N s] integral of |grip_force|: the part the grips carried
+  double unsupported_time = 0;     // [s] steps with no support, summed
+  double longest_unsupported = 0;  // [s] the longest stretch of them
+  double released_time = 0;        // [s] left to physics for being unsupported too long
+  // per foot (left, right): steps the target's foot stood on its floor; of those, steps the
+  // simulated foot was on the ground (CharacterMetrics::foot_contact), touched it, was within
+  // 1 cm of it, and its lowest point's sum and largest [m]
+  std::array<long, 2> target_stance_steps{}, stance_contact_steps{}, stance_touch_steps{},
+      stance_close_steps{};
+  std::array<double, 2> stance_height_sum{}, stance_height_max{};
+  // the motion ended before the run did (held since, without a loop): the scene time [s], else
+  // negative
+  double motion_end_time = -1;
+};
+
 struct SimulationEvent {
-  std::string kind;       // "contact_begin", "fall", "divergence", "launch"
+  // "contact_begin", "fall", "divergence", "launch", "motion_end" (the character's motion ended
+  // and its last pose is held), "unsupported" (the airborne rule let go of a character that
+  // touched nothing for longer than it may)
+  std::string kind;
   double time = 0;        // [s]
   std::string character;  // or the object for launches
   std::string detail;
@@ -145,6 +208,7 @@ class Simulation {
   bool touching_support(int character, int body) const;
 
   const CharacterMetrics& metrics(int character) const { return metrics_[character]; }
+  const CharacterTotals& totals(int character) const { return totals_[character]; }
   // The state read after the last step and the target it was driven toward.
   const physics::CharacterState& state(int character) const { return states_[character]; }
   const physics::KinematicState& target(int character) const { return targets_[character]; }
@@ -155,6 +219,10 @@ class Simulation {
   // [s] the time in the character's motion its target is sampled at, at simulation time t:
   // start + t, looped or held at the ends
   double MotionTime(int character, double t) const;
+  // The loop cycle being played at simulation time t (0 without a loop), and where it puts the
+  // motion: the loop displacement (anim/loop.h) applied that many times.
+  int MotionCycle(int character, double t) const;
+  Transform CycleDisplacement(int character, double t) const;
 
  private:
   Simulation(SimulationSpec spec, physics::World world);
@@ -170,6 +238,11 @@ class Simulation {
   std::vector<std::vector<bool>> touching_;                       // per-step buffers of Measure
   std::vector<std::vector<physics::ContactSide>> touched_;
   std::vector<CharacterMetrics> metrics_;
+  std::vector<CharacterTotals> totals_;
+  std::vector<Transform> loop_displacements_;  // (ncharacters) one cycle's, identity unlooped
+  // (ncharacters) the KD characters' standing pelvis height [m] (the body model's legs), for
+  // telling a fall
+  std::vector<double> standing_heights_;
   // [s] per character and body, the last time it touched anything (-inf: never): a contact
   // begins when a body touches after 0.1 s without touching, so the solver's on-off
   // flicker of a resting contact is one event
@@ -195,14 +268,16 @@ void TouchingEffectors(const Simulation& sim, int character,
 // policy here, so a scene lets go alike in `tandem run` and `tandem serve`.
 Result<LsPolicy> CreateLsPolicy(const CharacterSetup& setup);
 
-// The motion moved into the world: the floor (EstimateFloorHeight) lowered to z = 0, then turned
-// by `yaw` [rad] about Z and shifted by `offset` [m].
+// The motion moved into the world: its floor (anim::FitFloor) levelled onto z = 0, its resting
+// feet put on it (anim::PlantFeet), then turned by `yaw` [rad] about Z and shifted by `offset`
+// [m]. What was done goes to `report` when given (its leading_* fields untouched).
 anim::Motion PlaceMotion(const anim::Motion& motion, const anim::BodyModel& body, double yaw,
-                         const Vec3& offset);
+                         const Vec3& offset, CapturePreparation* report = nullptr);
 
 // A capture made ready to simulate: leading pasted-on poses dropped (LeadingPoseFrames), the body
-// model built from it (hinges fitted to the clip), the motion placed on the floor and in the
-// world. The controller and its parameters are left at their defaults for the caller to set.
+// model built from it (hinges fitted to the clip, soles from its stance), the motion placed on
+// the floor and in the world (PlaceMotion). The controller and its parameters are left at their
+// defaults for the caller to set.
 Result<CharacterSetup> PrepareCharacter(std::string name, const anim::Motion& capture,
                                         const anim::BodyModelOptions& options = {}, double yaw = 0,
                                         const Vec3& offset = Vec3::Zero());

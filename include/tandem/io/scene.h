@@ -32,7 +32,11 @@ struct SceneKd {
   std::optional<double> y;                    // [0, 1]; set: fixed y, alpha ignored
   double alpha = 0.5;                         // [0, 1] support rule discount per body
   std::map<std::string, double> y_overrides;  // segment name ("thorax", "hand_l") -> fixed y
-  std::string airborne = "from_root";         // "from_root" | "pure_dynamic"
+  std::string airborne = "from_root";         // "from_root" | "pure_dynamic" | "hold"
+  // [s] >= 0 how long "from_root" holds up a character that touches nothing; unset: the
+  // motion's own longest flight (docs/kd-control.md)
+  std::optional<double> max_unsupported;
+  bool through_supports = false;  // the servos through the supports (KdParams::through_supports)
   // Cartesian servo (Eq. 5)
   std::optional<double> kp;                // [N/m]   stiffness; unset: controller default
   std::optional<double> dp;                // [N s/m] damping
