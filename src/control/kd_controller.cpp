@@ -28,6 +28,9 @@ constexpr double kRoutingLoad = 0.2;
 constexpr double kSupportLoad = 0.02;
 constexpr double kLoadSmoothing = 0.02;  // [s] of the contacts' load (they flicker per step)
 constexpr double kPlacementFade = 0.15;  // [s] a lifted foot's placement offset fades over
+// [s] a flight longer than this ends in a landing, whose joint targets ease over kLandingEase
+constexpr double kFlightBeforeLanding = 0.15;
+constexpr double kLandingEase = 0.5;
 
 // [m] an upper bound of the distance from a body's frame origin to any point of its geometry, so
 // that bodies far above the ground skip the exact lowest-point test.
@@ -152,6 +155,14 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
       load_[grips[g].body] = std::numeric_limits<double>::infinity();  // a grip holds on
     }
   }
+  // a landing (touching again after a flight): the joints' targets ease from the pose it lands
+  // in (KdParams::through_supports)
+  if (touching && unsupported_time_ > kFlightBeforeLanding) {
+    landed_time_ = 0;
+    landing_ = state.bodies.bodies_w;
+  } else if (landed_time_ >= 0) {
+    landed_time_ += dt;
+  }
   unsupported_time_ = touching ? 0.0 : unsupported_time_ + dt;
   // the solver's contacts of a standing foot come and go from step to step (one to four corners
   // of its box, with the force moving between them): what a support carries is its load over
@@ -167,7 +178,7 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
   const auto gain_scale = hits_.gain_scale();
   // through the supports, under the support rule (KdParams::through_supports)
   const bool routed = params_.through_supports && !params_.fixed_y;
-  const physics::KinematicState& goal = routed ? PlaceFeet(target, state, dt) : target;
+  const physics::KinematicState& goal = routed ? PlaceFeet(EaseLanding(target), state, dt) : target;
 
   // KD weights: fixed, or Eq. 8 smoothed over time, then the per-body overrides; the airborne
   // rule's virtual support lets go of a character unsupported for too long
@@ -235,6 +246,7 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
     const Vec3 target_velocity =
         t_w.rotation.conjugate() *
         (goal.angular_velocities_w[b] - goal.angular_velocities_w[body.parent]);
+
     if (stable_pd) {
       // gather the joint-space problem; ApplyStablePd solves it for all joints at once
       const int i = world.JointDofIndex(c, b);
@@ -274,13 +286,33 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
   ApplyServoWrenches(world, c, state);
 }
 
+// Landed after a flight: the target eases from the pose the body came down in to its own over
+// kLandingEase (positions and rotations blended, velocities and accelerations scaled with the
+// blend), as legs that take a drop bend and rise; springing at once to a target that may be far
+// above (a let-go's, a jump's) would throw the body back up off its feet.
+const physics::KinematicState& KdController::EaseLanding(const physics::KinematicState& target) {
+  if (!(landed_time_ >= 0 && landed_time_ < kLandingEase)) return target;
+  const double x = landed_time_ / kLandingEase, w = x * x * (3 - 2 * x);
+  eased_ = target;
+  for (std::size_t b = 0; b < eased_.bodies_w.size(); ++b) {
+    Transform& t = eased_.bodies_w[b];
+    t.translation = (1 - w) * landing_[b].translation + w * t.translation;
+    t.rotation = landing_[b].rotation.slerp(w, t.rotation);
+  }
+  for (auto* v : {&eased_.linear_velocities_w, &eased_.angular_velocities_w,
+                  &eased_.com_accelerations_w, &eased_.angular_accelerations_w}) {
+    for (Vec3& q : *v) q *= w;
+  }
+  return eased_;
+}
+
 // Where a foot the ground holds is not where its target is (it came down early or late, a step
 // short or long, and the target foot swings on while the ground stops the simulated one), the
 // servos of its shank and thigh would pull the leg towards a pose the planted foot cannot take,
-// and through the supports ask the ground for the impossible. While the foot is held, its
-// target is where it stands (the horizontal offset taken each step) and the leg's targets follow
-// by a two-bone solve from the target hip; once it lifts, the offset fades over kPlacementFade,
-// so the swing returns to the capture's.
+// and through the supports ask the ground for the impossible. While the foot is held and its
+// target rests too, its target is where it stands (the horizontal offset taken each step) and
+// the leg's targets follow by a two-bone solve from the target hip; once either lifts, the
+// offset fades over kPlacementFade, so the swing returns to the capture's.
 const physics::KinematicState& KdController::PlaceFeet(const physics::KinematicState& target,
                                                        const physics::CharacterState& state,
                                                        double dt) {
@@ -293,7 +325,11 @@ const physics::KinematicState& KdController::PlaceFeet(const physics::KinematicS
     const int shank = model.bodies[foot].parent;
     const int thigh = model.bodies[shank].parent;
     Vec3& offset = placement_offset_[side];
-    const bool held = load_smoothed_[foot] > 0.5 * kRoutingLoad * weight_;
+    // held by the ground while its target rests too: once the target lifts the foot into its
+    // swing, the leg follows the target again and takes the foot off the ground
+    const bool held =
+        load_smoothed_[foot] > 0.5 * kRoutingLoad * weight_ &&
+        anim::LowestPoint(model.bodies[foot], target.bodies_w[foot]) < params_.support_margin;
     if (held) {
       offset = state.bodies.bodies_w[foot].translation - target.bodies_w[foot].translation;
       offset.z() = 0;
@@ -385,7 +421,8 @@ void KdController::ApplyServoWrenches(physics::World& world, int c,
     }
     return;
   }
-  router_.Route(wrenches_, state, supports_list_, world.spec().ground_friction, routed_);
+  router_.Route(wrenches_, state, supports_list_, world.spec().ground_friction,
+                kRoutingLoad * weight_, routed_);
   for (int b = 1; b < n; ++b) {
     const Vec3& t = routed_.joint_torques_w[b];
     if (!t.isZero())

@@ -271,7 +271,7 @@ void Simulation::Step() {
         if (const int cycle = MotionCycle(c, t_next); cycle > 0) {
           Displace(anim::RepeatDisplacement(loop_displacements_[c], cycle), targets_[c]);
         }
-      } else if (setup.start + t_next > setup.motion.duration()) {
+      } else if (setup.start + t_next > setup.motion.duration() + 0.5 * spec_.timestep) {
         Stop(targets_[c]);
         if (totals_[c].motion_end_time < 0) {
           totals_[c].motion_end_time = t_next;

@@ -12,6 +12,9 @@ namespace {
 constexpr double kTorsionRadius = 0.03;
 // of the friction cone, what a share may use: the supports' own friction is already in use
 constexpr double kFrictionUse = 0.7;
+// [m] added to a support's distance from the centre of mass when sharing: a foot right under it
+// does not take everything
+constexpr double kShareRadius = 0.05;
 
 double Cross2(const Vec3& o, const Vec3& a, const Vec3& b) {
   return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
@@ -99,8 +102,8 @@ SupportRouter::SupportRouter(const anim::BodyModel& model) : n_(model.num_bodies
 }
 
 void SupportRouter::Route(std::span<const Wrench> wrenches, const physics::CharacterState& state,
-                          std::span<const Support> supports, double friction,
-                          RoutedWrenches& out) const {
+                          std::span<const Support> supports, double friction, double full_load,
+                          RoutedWrenches& out) {
   out.joint_torques_w.assign(n_, Vec3::Zero());
   out.residual_force_w.setZero();
   out.residual_torque_w.setZero();
@@ -126,18 +129,33 @@ void SupportRouter::Route(std::span<const Wrench> wrenches, const physics::Chara
     net_torque += w.torque_w + (com - pelvis).cross(w.force_w);
   }
 
-  // shares: grips bear all when there are any, the ground's supports by load
+  // shares: grips bear all when there are any; the ground's supports by where the centre of mass
+  // is over them, as a plank's weight parts between its trestles (the nearer bears more), and
+  // only as far as each is loaded yet (a foot coming down takes its part as it lands). By load
+  // alone would feed back: the foot that bears more would be given more and the other lifted.
   bool gripped = false;
-  double total = 0;
   for (const Support& s : supports) gripped = gripped || s.grip;
-  for (const Support& s : supports) {
-    if (s.grip == gripped) total += gripped ? 1.0 : std::max(s.load, 0.0);
+  weights_.assign(supports.size(), 0.0);
+  double total = 0;
+  for (std::size_t i = 0; i < supports.size(); ++i) {
+    const Support& s = supports[i];
+    if (s.grip != gripped) continue;
+    if (gripped) {
+      weights_[i] = 1.0;
+    } else if (!s.points_w.empty()) {
+      Vec3 middle = Vec3::Zero();
+      for (const Vec3& p : s.points_w) middle += p;
+      middle /= static_cast<double>(s.points_w.size());
+      const double away = (middle - state.com).head<2>().norm();
+      weights_[i] = std::min(1.0, std::max(s.load, 0.0) / full_load) / (away + kShareRadius);
+    }
+    total += weights_[i];
   }
   Vec3 borne_force = Vec3::Zero(), borne_torque = Vec3::Zero();
   if (total > 0) {
-    for (const Support& s : supports) {
-      if (s.grip != gripped) continue;
-      const double share = gripped ? 1.0 / total : std::max(s.load, 0.0) / total;
+    for (std::size_t i = 0; i < supports.size(); ++i) {
+      const Support& s = supports[i];
+      const double share = weights_[i] / total;
       if (share <= 0) continue;
       Vec3 force = share * net_force;
       Vec3 torque = share * net_torque;

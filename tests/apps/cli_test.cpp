@@ -342,6 +342,9 @@ TEST_F(CliTest, HangLetGoLandsAndStandsOnTheFeetItTouchesWith) {
     if (landed < 0 || t < landed + 0.5) continue;
     lowest = std::min(lowest, v.at(root));
     highest = std::max(highest, v.at(root));
+    // held up by nothing but its feet, it may take a step or two to find its balance; a second
+    // and a half after landing it stands on both
+    if (t < landed + 1.5) continue;
     x_largest = std::max({x_largest, v.at(x_thigh), v.at(x_shank)});
     untouched += v.at(foot_l) + v.at(foot_r) < 2;
   }

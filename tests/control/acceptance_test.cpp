@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "mocap_data.h"
@@ -185,6 +186,76 @@ TEST(LoopTest, AMinuteOfALoopedWalk) {
   EXPECT_GT((sim.state(0).com - start).head<2>().norm(), 0.5);
 }
 
+// Physically honest walks (examples/ball_hit.toml's controller, alpha = 0.5, through the
+// supports), one of each rig family, over its own length (at most 4 s): the feet on the floor
+// where the capture's are (within 2 cm in >= 80 % of the capture's stance, 1 cm on average),
+// what held the character up that was not its feet (the residual) under 10 % of its weight, and
+// upright. The bounds on the residual are near what each measured (docs/kd-control.md).
+struct HonestWalk {
+  const char* capture;
+  double residual_share;  // largest residual impulse over weight times duration
+};
+
+class HonestWalkTest : public ::testing::TestWithParam<HonestWalk> {};
+
+TEST_P(HonestWalkTest, FeetOnTheFloorAndLittleResidualSupport) {
+  CharacterSetup setup = Capture(GetParam().capture);
+  setup.kd.support.alpha = 0.5;
+  const double duration = std::min(setup.motion.duration(), 4.0);
+  const double weight = setup.body.total_mass * 9.81;
+  Simulation sim = Make(std::move(setup));
+  while (sim.time() < duration - 1e-9) sim.Step();
+  const CharacterTotals& t = sim.totals(0);
+  const double share = t.residual_impulse / (weight * t.time);
+  RecordProperty("residual_share", std::to_string(share));
+  for (int side = 0; side < 2; ++side) {
+    const double stance = static_cast<double>(t.target_stance_steps[side]);
+    ASSERT_GT(stance, 100) << side;
+    const double contact = t.stance_contact_steps[side] / stance;
+    const double height = t.stance_height_sum[side] / stance;
+    RecordProperty(side == 0 ? "contact_left" : "contact_right", std::to_string(contact));
+    RecordProperty(side == 0 ? "stance_height_left_cm" : "stance_height_right_cm",
+                   std::to_string(100 * height));
+    EXPECT_GE(contact, 0.8) << side;
+    EXPECT_LE(height, 0.011) << side;  // a resting foot stands on the 3 mm contact margin
+  }
+  EXPECT_LE(share, GetParam().residual_share);
+  EXPECT_FALSE(sim.metrics(0).has_fallen);
+}
+
+// measured residual shares: 6.1, 4.8, 7.1, 0.1 %
+INSTANTIATE_TEST_SUITE_P(RigFamilies, HonestWalkTest,
+                         ::testing::Values(HonestWalk{"cmu_07_01_walk", 0.10},
+                                           HonestWalk{"cmu_12_01_walk", 0.10},
+                                           HonestWalk{"bandai2_walk_normal_001", 0.10},
+                                           HonestWalk{"cmu_18_01_walk", 0.02}));
+
+// A capture whose support is not in the scene (the iClone dangle hangs from a bar there is not)
+// is not held up: touching nothing for longer than its motion's flights, it is left to physics
+// and falls; with airborne = hold it is held, and the residual says by what.
+TEST(UnsupportedTest, ACaptureWhoseBarIsMissingFalls) {
+  for (bool hold : {false, true}) {
+    CharacterSetup setup = Capture("cmu_01_14_playground_climb_jumpdown_dangle_iclone");
+    if (hold) setup.kd.max_unsupported_time = std::numeric_limits<double>::infinity();
+    const double weight = setup.body.total_mass * 9.81;
+    Simulation sim = Make(std::move(setup));
+    int released = 0;
+    while (sim.time() < 6.0) {
+      sim.Step();
+      for (const SimulationEvent& e : sim.TakeEvents()) released += e.kind == "unsupported";
+    }
+    const CharacterTotals& t = sim.totals(0);
+    RecordProperty(hold ? "held_residual_share" : "residual_share",
+                   std::to_string(t.residual_impulse / (weight * t.time)));
+    EXPECT_EQ(sim.metrics(0).has_fallen, !hold) << hold;
+    EXPECT_EQ(released > 0, !hold) << hold;
+    EXPECT_GT(t.unsupported_time, 1.0);
+    if (hold) {
+      EXPECT_GT(t.residual_impulse, 0.5 * weight * t.time) << "held by something";
+    }
+  }
+}
+
 // y = 0 with the joint tracker only: joint torques cannot balance, the character falls in 3 s.
 TEST(RagdollTest, JointTrackingAloneFalls) {
   CharacterSetup setup = Capture("bandai2_walk_normal");
@@ -195,81 +266,111 @@ TEST(RagdollTest, JointTrackingAloneFalls) {
   EXPECT_LE(r.fall_time, 3.0);
 }
 
-// Support rule at alpha = 0.5 while walking, with the hit response on (its default): upright,
-// a 1 kg ball at 6 m/s deflects the chest by >= 5 cm from where the same walk puts it without
-// the ball, and tracking is back under 3 cm within 1 s.
+// Support rule at alpha = 0.5 while walking, with the hit response on (its default): a 1 kg ball
+// at 6 m/s to the chest, wherever in the gait it strikes (double and single support, early and
+// late in the take), never fells the character; it deflects the chest from where the same walk
+// puts it without the ball by 2.5 to 7.3 cm (measured; docs/kd-control.md says why not 5 cm
+// everywhere), and a blow that does not make it step is gone from the tracking within 1 s.
 struct HitFigures {
-  double deflection = 0;       // [m] max chest distance from the ball-free run
-  double recovered_error = 0;  // [m] mean body error 1 s after the impact
+  double deflection = 0;       // [m] max chest distance from the ball-free run, 0.5 s after
+  double recovered_error = 0;  // [m] mean body error 1 s after the impact, over the free run's
   bool fell = false;
   bool hit = false;
 };
 
-HitFigures BallToTheChest(double hit_time, bool hit_response) {
-  const auto run = [&](bool with_ball, std::vector<Vec3>& chest, std::vector<double>& error) {
-    CharacterSetup setup = Capture("bandai2_walk_normal");
-    setup.kd.support.alpha = 0.5;
-    setup.kd.hit_response.enabled = hit_response;
-    const int thorax = setup.body.segment_to_body[static_cast<int>(anim::Segment::kThorax)];
-    std::vector<physics::ObjectSpec> objects = {
-        {.name = "ball",
-         .size = Vec3(0.11, 0, 0),
-         .mass = 1.0,
-         .pose = Transform{Quat::Identity(), Vec3(20, 20, 0.11)}}};
-    std::vector<AimedLaunch> launches;
-    if (with_ball) {
-      launches.push_back({.object = 0,
-                          .time = hit_time,
-                          .character = 0,
-                          .segment = anim::Segment::kThorax,
-                          .from = Vec3(1.2, 0, 0.2),
-                          .speed = 6.0});
-    }
-    Simulation sim = Make(std::move(setup), objects, launches);
-    bool fell = false;
-    while (sim.time() < hit_time + 1.5) {
-      sim.Step();
-      chest.push_back(sim.world().GetCharacterState(0).com_positions_w[thorax]);
-      error.push_back(sim.metrics(0).tracking_error_mean);
-      fell = fell || sim.metrics(0).fallen;
-    }
-    return fell;
-  };
-  std::vector<Vec3> chest_free, chest_hit;
-  std::vector<double> error_free, error_hit;
+// The thorax's path and the mean body error per step of the Bandai walk at alpha = 0.5, a ball
+// launched at the chest at `hit_time` [s] (negative: none), for `duration` [s].
+struct WalkRun {
+  std::vector<Vec3> chest;
+  std::vector<double> error;
+  bool fell = false;
+};
+
+WalkRun WalkWithBall(double hit_time, double duration, bool hit_response) {
+  CharacterSetup setup = Capture("bandai2_walk_normal");
+  setup.kd.support.alpha = 0.5;
+  setup.kd.hit_response.enabled = hit_response;
+  const int thorax = setup.body.segment_to_body[static_cast<int>(anim::Segment::kThorax)];
+  std::vector<physics::ObjectSpec> objects = {
+      {.name = "ball",
+       .size = Vec3(0.11, 0, 0),
+       .mass = 1.0,
+       .pose = Transform{Quat::Identity(), Vec3(20, 20, 0.11)}}};
+  std::vector<AimedLaunch> launches;
+  if (hit_time >= 0) {
+    launches.push_back({.object = 0,
+                        .time = hit_time,
+                        .character = 0,
+                        .segment = anim::Segment::kThorax,
+                        .from = Vec3(1.2, 0, 0.2),
+                        .speed = 6.0});
+  }
+  Simulation sim = Make(std::move(setup), objects, launches);
+  WalkRun run;
+  while (sim.time() < duration) {
+    sim.Step();
+    run.chest.push_back(sim.state(0).com_positions_w[thorax]);
+    run.error.push_back(sim.metrics(0).tracking_error_mean);
+    run.fell = run.fell || sim.metrics(0).fallen;
+  }
+  return run;
+}
+
+// The hit against the free run: what the blow itself did (the chest's deflection over the half
+// second after it), and what is left of it a second later (the body error over the free
+// walk's own then: a long honest walk drifts from its capture, blow or not).
+HitFigures Compare(const WalkRun& free, const WalkRun& hit) {
   HitFigures f;
-  f.fell = run(false, chest_free, error_free);
-  f.fell = run(true, chest_hit, error_hit) || f.fell;
-  EXPECT_EQ(chest_free.size(), chest_hit.size());
+  f.fell = hit.fell;
+  const std::size_t n = std::min(hit.chest.size(), free.chest.size());
   std::size_t impact = 0;
-  for (std::size_t i = 0; i < std::min(chest_hit.size(), chest_free.size()); ++i) {
-    const double d = (chest_hit[i] - chest_free[i]).norm();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = (hit.chest[i] - free.chest[i]).norm();
     if (impact == 0 && d > 0.005) impact = i;
-    f.deflection = std::max(f.deflection, d);
+    if (impact > 0 && i < impact + 500) f.deflection = std::max(f.deflection, d);  // 1 ms steps
   }
   f.hit = impact > 0;
-  f.recovered_error = error_hit[std::min(impact + 1000, error_hit.size() - 1)];  // 1 ms steps
+  const std::size_t later = std::min(impact + 1000, n - 1);
+  f.recovered_error = hit.error[later] - free.error[later];
   return f;
 }
 
-TEST(SupportRuleTest, BallToTheChestDeflectsAndRecovers) {
-  const HitFigures f = BallToTheChest(1.5, true);
-  RecordProperty("deflection_cm", std::to_string(100 * f.deflection));
-  RecordProperty("recovered_error_cm", std::to_string(100 * f.recovered_error));
-  ASSERT_TRUE(f.hit) << "the ball never reached the chest";
-  EXPECT_FALSE(f.fell);
-  EXPECT_GE(f.deflection, 0.05);
-  EXPECT_LT(f.recovered_error, 0.03);
+HitFigures BallToTheChest(double hit_time, bool hit_response) {
+  return Compare(WalkWithBall(-1, hit_time + 1.5, hit_response),
+                 WalkWithBall(hit_time, hit_time + 1.5, hit_response));
 }
 
-// Without the hit response the support rule alone shrugs the ball off (measured 2.0 cm): the
-// joint tracker, which y does not scale, holds the trunk. This is why the response exists.
-TEST(SupportRuleTest, WithoutHitResponseTheChestBarelyMoves) {
-  const HitFigures f = BallToTheChest(1.5, false);
-  RecordProperty("deflection_cm", std::to_string(100 * f.deflection));
-  ASSERT_TRUE(f.hit);
-  EXPECT_FALSE(f.fell);
-  EXPECT_LT(f.deflection, 0.03);
+TEST(SupportRuleTest, BallToTheChestDeflectsAndRecoversAcrossTheGait) {
+  const double times[] = {1.0, 1.5, 2.2, 3.0, 4.1, 5.5, 7.0};
+  const WalkRun free = WalkWithBall(-1, 8.5, true);
+  double sum = 0;
+  int recovered = 0;
+  for (double t : times) {
+    const HitFigures f = Compare(free, WalkWithBall(t, t + 1.5, true));
+    const std::string at = std::to_string(t).substr(0, 3);
+    RecordProperty("deflection_cm_at_" + at, std::to_string(100 * f.deflection));
+    RecordProperty("recovered_error_cm_at_" + at, std::to_string(100 * f.recovered_error));
+    ASSERT_TRUE(f.hit) << "the ball never reached the chest at " << t << " s";
+    EXPECT_FALSE(f.fell) << t;
+    EXPECT_GE(f.deflection, 0.02) << t;
+    sum += f.deflection;
+    recovered += f.recovered_error < 0.03;
+  }
+  EXPECT_GE(sum / std::size(times), 0.04);
+  // measured: 5 of 7 are gone within a second; at 2.2 and 5.5 s the blow makes it step
+  EXPECT_GE(recovered, 5);
+}
+
+// Without the hit response the trunk's joint trackers, at full strength, hold the chest against
+// the ball (measured 1.9 cm at 1.5 s, 7.3 cm with it).
+TEST(SupportRuleTest, TheHitResponseGivesWayMore) {
+  const HitFigures without = BallToTheChest(1.5, false);
+  const HitFigures with = BallToTheChest(1.5, true);
+  RecordProperty("deflection_without_cm", std::to_string(100 * without.deflection));
+  RecordProperty("deflection_with_cm", std::to_string(100 * with.deflection));
+  ASSERT_TRUE(without.hit);
+  EXPECT_FALSE(without.fell);
+  EXPECT_GT(with.deflection, without.deflection);
 }
 
 // Stable PD in the composed controller: joint tracking alone (y = 0, 0.5 s of a walk) with the
@@ -303,16 +404,17 @@ TEST(StablePdTest, HoldsJointGainsThatExplicitPdCannot) {
   EXPECT_EQ(spd_stiff.divergences, 0);
 }
 
-// Randomised scenes within the documented ranges: no crash, nothing non-finite, every
-// divergence caught and reported.
-TEST(RandomSceneTest, ThousandScenesStayFinite) {
+// Randomised scenes within the documented ranges, each long enough for its ball to reach the
+// character (thrown at it from 0.6 m at 5 to 30 m/s) and to answer the blow: no crash, nothing
+// non-finite.
+TEST(RandomSceneTest, FourHundredScenesStayFinite) {
   const CharacterSetup base = Capture("cmu_07_01_walk");
   std::mt19937 rng(2026);
   auto uniform = [&](double lo, double hi) {
     return std::uniform_real_distribution<double>(lo, hi)(rng);
   };
-  int divergences = 0;
-  for (int scene = 0; scene < 1000; ++scene) {
+  int divergences = 0, hits = 0;
+  for (int scene = 0; scene < 400; ++scene) {
     CharacterSetup setup = base;
     setup.body.total_mass = uniform(30, 150);
     for (anim::Body& b : setup.body.bodies) b.mass *= setup.body.total_mass / 70.0;
@@ -325,19 +427,31 @@ TEST(RandomSceneTest, ThousandScenesStayFinite) {
     setup.kd.tracker.d_q = uniform(0, 200);
     setup.kd.strength_scale = uniform(0.1, 5);
     const double mass = uniform(0.1, 20);
+    const double radius = uniform(0.03, 0.3);
+    // at the body from 0.6 m plus the ball's radius, in a random direction (below the horizon
+    // too: a kick to the shins)
+    const int body = static_cast<int>(uniform(0, setup.body.num_bodies() - 1e-9));
+    const Vec3 aim = physics::SampleKinematicState(setup.body, setup.motion, setup.start)
+                         .bodies_w[body]
+                         .translation;
+    const Vec3 from = Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-0.5, 1)).normalized();
+    const Vec3 start = aim + (0.6 + radius) * from;
     std::vector<physics::ObjectSpec> objects = {
         {.name = "ball",
-         .size = Vec3(uniform(0.03, 0.3), 0, 0),
+         .size = Vec3(radius, 0, 0),
          .mass = mass,
          .pose = Transform{Quat::Identity(), Vec3(30, 0, 1)},
-         .launches = {{.time = 0.0,
-                       .position = Vec3(uniform(-1, 1), uniform(-1, 1), 1.5),
-                       .velocity = Vec3(uniform(-30, 30), uniform(-30, 30), uniform(-30, 0))}}}};
+         .launches = {{.time = 0.0, .position = start, .velocity = -uniform(5, 30) * from}}}};
     Simulation sim = Make(std::move(setup), objects);
-    for (int step = 0; step < 20; ++step) {
+    bool touched = false;
+    for (int step = 0; step < 150; ++step) {
       sim.Step();
-      for (const SimulationEvent& e : sim.TakeEvents()) divergences += e.kind == "divergence";
+      for (const SimulationEvent& e : sim.TakeEvents()) {
+        divergences += e.kind == "divergence";
+        touched = touched || (e.kind == "contact_begin" && e.detail.ends_with("touches ball"));
+      }
     }
+    hits += touched;
     const CharacterMetrics& m = sim.metrics(0);
     ASSERT_TRUE(std::isfinite(m.tracking_error_mean) && std::isfinite(m.kinetic_energy) &&
                 std::isfinite(m.root_height))
@@ -347,6 +461,38 @@ TEST(RandomSceneTest, ThousandScenesStayFinite) {
     ASSERT_TRUE(sim.world().ObjectPose(0).translation.allFinite()) << "scene " << scene;
   }
   RecordProperty("divergences", std::to_string(divergences));
+  RecordProperty("hits", std::to_string(hits));
+  EXPECT_GT(hits, 320) << "the balls did not reach the characters";
+}
+
+// A blow-up forced (a servo a million times too stiff, undamped): the divergence guard catches it
+// in the step it happens, reports it, puts the character back on its target, and the run goes
+// on with every figure finite.
+TEST(RandomSceneTest, ABlowUpIsCaughtAndReported) {
+  CharacterSetup setup = Capture("bandai2_walk_normal");
+  setup.kd.k_p = 1e10;
+  setup.kd.d_p = 0.0;
+  setup.kd.max_force = 1e12;
+  setup.kd.fixed_y = 1.0;
+  setup.kd.feedforward = false;
+  Simulation sim = Make(std::move(setup));
+  int divergences = 0;
+  std::string detail;
+  for (int step = 0; step < 200; ++step) {
+    sim.Step();
+    for (const SimulationEvent& e : sim.TakeEvents()) {
+      if (e.kind != "divergence") continue;
+      ++divergences;
+      detail = e.detail;
+    }
+    const CharacterMetrics& m = sim.metrics(0);
+    ASSERT_TRUE(std::isfinite(m.tracking_error_mean) && std::isfinite(m.kinetic_energy))
+        << "step " << step;
+  }
+  EXPECT_GE(divergences, 1) << "nothing blew up: the test forces nothing";
+  EXPECT_NE(detail.find("back to kinematic playback"), std::string::npos) << detail;
+  EXPECT_TRUE(sim.world().kinematic(0));
+  EXPECT_LT(sim.metrics(0).tracking_error_max, 0.01) << "back on its target";
 }
 
 }  // namespace

@@ -82,7 +82,7 @@ struct KdParams {
   // work of following the motion. A foot the ground holds has its target where it stands, the
   // leg's targets solved to it. In flight, and under a fixed y, Eq. 5 as written: every wrench
   // from outside on its body. False: Eq. 5 as written always (the paper's invisible support).
-  bool through_supports = false;
+  bool through_supports = true;
   // a struck body goes limp and recovers (hit_response.h); scales y and the joint torques
   HitResponseParams hit_response;
 };
@@ -160,6 +160,10 @@ class KdController {
   std::vector<double> y_target_;
   Vec3 residual_force_ = Vec3::Zero(), residual_torque_ = Vec3::Zero();
   double unsupported_time_ = 0;
+  double landed_time_ = -1;         // [s] since the last landing, negative before the first
+  std::vector<Transform> landing_;  // (nbodies) the bodies where it landed
+  physics::KinematicState eased_;   // the target easing from them
+  const physics::KinematicState& EaseLanding(const physics::KinematicState& target);
   bool released_ = false;
   std::unique_ptr<bool[]> supports_;  // (nbodies); bool[] because spans of bool need one
 };

@@ -51,13 +51,17 @@ class SupportRouter {
   explicit SupportRouter(const anim::BodyModel& model);
 
   // `wrenches` (nbodies): each body's servo force at its centre of mass and torque (world).
-  // `supports`: what the character touches; shares go by load (grips first: they bear all).
+  // `supports`: what the character touches; grips bear all when there are any, the ground's
+  // supports share by how near the centre of mass is over each, each up to its load's part of
+  // `full_load` [N] (a support pressing with that much or more takes its whole share).
   // `friction` is the contacts' coefficient. Writes `out` (its vectors resized).
   void Route(std::span<const Wrench> wrenches, const physics::CharacterState& state,
-             std::span<const Support> supports, double friction, RoutedWrenches& out) const;
+             std::span<const Support> supports, double friction, double full_load,
+             RoutedWrenches& out);
 
  private:
   int n_ = 0;
+  std::vector<double> weights_;  // scratch: each support's share before normalising
   // the joints from body a to body b: (child body, +1 when a is on the child's side, else -1)
   std::vector<std::vector<std::pair<int, int>>> path_;  // (nbodies x nbodies)
   const std::vector<std::pair<int, int>>& Path(int from, int to) const {

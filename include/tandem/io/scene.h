@@ -36,7 +36,7 @@ struct SceneKd {
   // [s] >= 0 how long "from_root" holds up a character that touches nothing; unset: the
   // motion's own longest flight (docs/kd-control.md)
   std::optional<double> max_unsupported;
-  bool through_supports = false;  // the servos through the supports (KdParams::through_supports)
+  bool through_supports = true;  // the servos through the supports (KdParams::through_supports)
   // Cartesian servo (Eq. 5)
   std::optional<double> kp;                // [N/m]   stiffness; unset: controller default
   std::optional<double> dp;                // [N s/m] damping
