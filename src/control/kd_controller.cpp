@@ -28,8 +28,10 @@ constexpr double kRoutingLoad = 0.2;
 constexpr double kSupportLoad = 0.02;
 constexpr double kLoadSmoothing = 0.02;  // [s] of the contacts' load (they flicker per step)
 constexpr double kPlacementFade = 0.15;  // [s] a lifted foot's placement offset fades over
-// [s] a flight longer than this ends in a landing, whose joint targets ease over kLandingEase
-constexpr double kFlightBeforeLanding = 0.15;
+// [s] a flight longer than this ending [m] this far from the target (the bodies' mean distance)
+// is a landing whose target eases over kLandingEase [s]
+constexpr double kFlightBeforeLanding = 0.1;
+constexpr double kLandingError = 0.1;
 constexpr double kLandingEase = 0.5;
 
 // [m] an upper bound of the distance from a body's frame origin to any point of its geometry, so
@@ -155,9 +157,11 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
       load_[grips[g].body] = std::numeric_limits<double>::infinity();  // a grip holds on
     }
   }
-  // a landing (touching again after a flight): the joints' targets ease from the pose it lands
-  // in (KdParams::through_supports)
-  if (touching && unsupported_time_ > kFlightBeforeLanding) {
+  // a landing far from the target (touching again after a flight, the bodies a tenth of a metre
+  // from theirs on average: a drop, not a run's footfall): the target eases from the pose it
+  // lands in (KdParams::through_supports)
+  if (touching && unsupported_time_ > kFlightBeforeLanding &&
+      MeanError(state, target) > kLandingError) {
     landed_time_ = 0;
     landing_ = state.bodies.bodies_w;
   } else if (landed_time_ >= 0) {
@@ -286,6 +290,16 @@ void KdController::Apply(physics::World& world, int c, const physics::CharacterS
   ApplyServoWrenches(world, c, state);
 }
 
+// [m] the mean distance of the bodies' centres of mass from their targets'.
+double KdController::MeanError(const physics::CharacterState& state,
+                               const physics::KinematicState& target) const {
+  double sum = 0;
+  for (std::size_t b = 0; b < state.com_positions_w.size(); ++b) {
+    sum += (state.com_positions_w[b] - target.bodies_w[b].Apply(model_->bodies[b].com)).norm();
+  }
+  return sum / static_cast<double>(std::max<std::size_t>(1, state.com_positions_w.size()));
+}
+
 // Landed after a flight: the target eases from the pose the body came down in to its own over
 // kLandingEase (positions and rotations blended, velocities and accelerations scaled with the
 // blend), as legs that take a drop bend and rise; springing at once to a target that may be far
@@ -410,6 +424,22 @@ void KdController::ApplyServoWrenches(physics::World& world, int c,
   }
   residual_force_.setZero();
   residual_torque_.setZero();
+  // nothing bears the character (in flight, or its feet off the floor for a moment): through the
+  // supports it is held from outside only when the scene says so (airborne = hold, an unlimited
+  // max_unsupported_time); else its servos keep its pose by its joints alone (the wrenches'
+  // internal part) and its flight is ballistic
+  const bool hold = !std::isfinite(params_.max_unsupported_time.value_or(0.0));
+  if (supports_list_.empty() && params_.through_supports && !params_.fixed_y && !hold) {
+    router_.Route(wrenches_, state, {}, world.spec().ground_friction, kRoutingLoad * weight_,
+                  routed_);
+    for (int b = 1; b < n; ++b) {
+      const Vec3& t = routed_.joint_torques_w[b];
+      if (!t.isZero()) {
+        world.ApplyJointTorque(c, b, state.bodies.bodies_w[b].rotation.conjugate() * t);
+      }
+    }
+    return;
+  }
   if (supports_list_.empty()) {
     for (int b = 0; b < n; ++b) {
       const Wrench& w = wrenches_[b];

@@ -209,7 +209,7 @@ TEST(ServeCli, CipcSceneSteersThePair) {
 // Issue 5: with no performer connected, `tandem serve examples/hang_letgo.toml` plays the
 // scene's performer through the LS policy with what the simulated body touches (as `tandem run`
 // does): after letting go, the body lands standing and its landed legs stop following the hanging
-// example (x = 0). Stepped from paused, so the 4.5 s take a fraction of that.
+// example (x = 0). Stepped from paused, so the 5.5 s take a fraction of that.
 TEST(ServeCli, UndrivenLsCharacterLandsOnTheFeetItTouchesWith) {
   using namespace std::chrono_literals;
   using nlohmann::json;
@@ -248,7 +248,8 @@ TEST(ServeCli, UndrivenLsCharacterLandsOnTheFeetItTouchesWith) {
   ASSERT_TRUE(step_to(3.0)) << "no LS figures while hanging";
   EXPECT_GT(x_max, 0.95) << "the hanging legs do not follow the example";
   EXPECT_GT(pelvis, 1.2) << "not hanging";
-  ASSERT_TRUE(step_to(4.5)) << "no LS figures after landing";
+  // landed at 3.8 s on its own feet, it finds its balance in a step or two (tandem run's test)
+  ASSERT_TRUE(step_to(5.5)) << "no LS figures after landing";
   RecordProperty("landed_x_max", std::to_string(x_max));
   RecordProperty("landed_pelvis_m", std::to_string(pelvis));
   EXPECT_LT(x_max, 0.05) << "the landed legs still follow the example";

@@ -164,6 +164,8 @@ class KdController {
   std::vector<Transform> landing_;  // (nbodies) the bodies where it landed
   physics::KinematicState eased_;   // the target easing from them
   const physics::KinematicState& EaseLanding(const physics::KinematicState& target);
+  double MeanError(const physics::CharacterState& state,
+                   const physics::KinematicState& target) const;
   bool released_ = false;
   std::unique_ptr<bool[]> supports_;  // (nbodies); bool[] because spans of bool need one
 };
