@@ -353,9 +353,9 @@ void WindowedSteps(benchmark::State& state, const mjModel* m, mjData* d, int win
 }
 
 // World::Step of a limp character held by its left hand (`grip`) or not, its lowest point `lift`
-// [m] above the floor: in the air (no contacts: without the grip MuJoCo skips its constraint solver),
-// or on its feet (contacts: the solver runs either way, and the grip adds 3 rows to it). Windows
-// of 100 steps from the same state (0.1 s: the body neither lands nor collapses).
+// [m] above the floor: in the air (no contacts: without the grip MuJoCo skips its constraint
+// solver), or on its feet (contacts: the solver runs either way, and the grip adds 3 rows to it).
+// Windows of 100 steps from the same state (0.1 s: the body neither lands nor collapses).
 void BM_WorldStepGrip(benchmark::State& state, double lift, bool grip) {
   physics::WorldSpec spec;
   spec.characters.push_back(physics::CharacterSpec{.name = "actor0", .body = Walk().body});
@@ -540,7 +540,8 @@ PipelineRun& CachedPipeline(int characters, bool fixed_y) {
   return *cache->second;
 }
 
-void PipelineCounters(benchmark::State& state, control::Simulation& sim, std::int64_t contacts) {
+void PipelineCounters(benchmark::State& state, control::Simulation& sim, std::int64_t contacts,
+                      std::int64_t feet) {
   const int n = sim.num_characters();
   double error = 0;
   int fallen = 0;
@@ -552,6 +553,9 @@ void PipelineCounters(benchmark::State& state, control::Simulation& sim, std::in
   state.counters["characters"] = n;
   state.counters["contacts"] =
       benchmark::Counter(static_cast<double>(contacts), benchmark::Counter::kAvgIterations);
+  // per character and step, the feet touching the ground (0 to 2): a walk stands on its feet
+  state.counters["feet_down"] =
+      benchmark::Counter(static_cast<double>(feet) / n, benchmark::Counter::kAvgIterations);
   state.counters["tracking_err_m"] = error / n;  // at the last step
   state.counters["fallen"] = fallen;
 }
@@ -562,12 +566,16 @@ void BM_Pipeline(benchmark::State& state, int characters, bool fixed_y) {
     state.SkipWithError(run.error().c_str());
     return;
   }
-  std::int64_t contacts = 0;
+  std::int64_t contacts = 0, feet = 0;
   for (auto _ : state) {
     run.Step(state);
-    for (int c = 0; c < characters; ++c) contacts += run.sim().metrics(c).contacts;
+    for (int c = 0; c < characters; ++c) {
+      const control::CharacterMetrics& m = run.sim().metrics(c);
+      contacts += m.contacts;
+      feet += m.foot_touch[0] + m.foot_touch[1];
+    }
   }
-  PipelineCounters(state, run.sim(), contacts);
+  PipelineCounters(state, run.sim(), contacts, feet);
 }
 
 // The pipeline of one character by hand, as Simulation::Step does it minus the measurements.

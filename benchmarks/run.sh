@@ -85,24 +85,27 @@ awk -F, '
   $1 ~ /_median$/ {
     name = $1; sub(/_median$/, "", name)
     t[name] = $col["real_time"]
+    contacts[name] = ("contacts" in col) ? $col["contacts"] : ""
+    feet[name] = ("feet_down" in col) ? $col["feet_down"] : ""
     if (name ~ /^Scaling\/pipeline\//) { split(name, p, "/"); n[++count] = p[3] }
     if ($col["error_occurred"] == "true") failed[name] = $col["error_message"]
   }
   END {
     raw = t["RawMjStep/tandem/walk_replay"]; pipe = t["Pipeline/kd_alpha0.5"]
     cmu = t["RawMjStep/cmu_humanoid/standing"]
+    printf "(contacts per step: the walk replay %s, the pipeline %s; feet on the ground per character and step %s of 2)\n", contacts["RawMjStep/tandem/walk_replay"], contacts["Pipeline/kd_alpha0.5"], feet["Pipeline/kd_alpha0.5"]
     printf "raw mj_step, ours (walk replay)       %8.1f\n", raw
     printf "raw mj_step, ours (standing, no ctrl) %8.1f\n", t["RawMjStep/tandem/standing"]
     printf "raw mj_step, CMU humanoid (standing)  %8.1f\n", cmu
     printf "pipeline, KD alpha 0.5                %8.1f  ratio to raw %.2f (target <= 1.2), to CMU %.2f\n", pipe, pipe / raw, pipe / cmu
     printf "pipeline, KD y = 1                    %8.1f  ratio to raw %.2f\n", t["Pipeline/kd_y1"], t["Pipeline/kd_y1"] / raw
     printf "loop without metrics                  %8.1f\n", t["Loop/kd_alpha0.5"]
-    printf "\n%4s %12s %14s %12s %14s\n", "N", "pipeline", "per char-step", "raw", "per char-step"
+    printf "\n%4s %12s %14s %12s %14s %10s %10s\n", "N", "pipeline", "per char-step", "raw", "per char-step", "contacts", "feet down"
     best = 0
     for (i = 1; i <= count; ++i) {
       k = n[i]; a = t["Scaling/pipeline/" k]; r = t["Scaling/raw/" k]
       if (("Scaling/pipeline/" k) in failed) { printf "%4d  failed: %s\n", k, failed["Scaling/pipeline/" k]; continue }
-      printf "%4d %12.1f %14.1f %12.1f %14.1f\n", k, a, a / k, r, r / k
+      printf "%4d %12.1f %14.1f %12.1f %14.1f %10.1f %10.2f\n", k, a, a / k, r, r / k, contacts["Scaling/pipeline/" k], feet["Scaling/pipeline/" k]
       # characters at real time: largest N with a step <= 1000 us, linear between measured N
       if (a <= 1000) { best = k; lo_n = k; lo_t = a } else if (!hi_n && best > 0) { hi_n = k; hi_t = a }
     }

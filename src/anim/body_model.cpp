@@ -681,6 +681,19 @@ std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Tr
   return out;
 }
 
+double StandingPelvisHeight(const BodyModel& model) {
+  std::vector<Transform> frame(model.bodies.size());
+  double lowest = 0;
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+    const Body& body = model.bodies[b];
+    if (body.parent >= 0) {
+      frame[b] = frame[body.parent] * Transform{body.rotation_in_parent, body.position_in_parent};
+    }
+    lowest = std::min(lowest, LowestPoint(body, frame[b]));
+  }
+  return -lowest;
+}
+
 Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w) {
   Vec3 sum = Vec3::Zero();
   double mass = 0;

@@ -24,20 +24,6 @@ constexpr double kContactGap = 0.1;
 constexpr double kLongestFlight = 1.0;
 constexpr double kUnsupportedMargin = 0.15;
 
-// [m] the pelvis's height above the soles in the body model's reference pose (standing)
-double StandingPelvisHeight(const anim::BodyModel& body) {
-  std::vector<Transform> frame(body.bodies.size());
-  double lowest = 0;
-  for (std::size_t b = 0; b < body.bodies.size(); ++b) {
-    const anim::Body& part = body.bodies[b];
-    if (part.parent >= 0) {
-      frame[b] = frame[part.parent] * Transform{part.rotation_in_parent, part.position_in_parent};
-    }
-    lowest = std::min(lowest, anim::LowestPoint(part, frame[b]));
-  }
-  return -lowest;
-}
-
 // the bodies on which a character lies when it is down, and how far above the ground the
 // target's may be for a touch to mean a fall [m]
 constexpr anim::Segment kTrunkParts[] = {anim::Segment::kPelvis, anim::Segment::kAbdomen,
@@ -146,7 +132,7 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   sim.loop_displacements_.assign(n, Transform::Identity());
   for (int c = 0; c < n; ++c) {
     CharacterSetup& setup = sim.spec_.characters[c];
-    sim.standing_heights_.push_back(StandingPelvisHeight(setup.body));
+    sim.standing_heights_.push_back(anim::StandingPelvisHeight(setup.body));
     // a looping motion carries its travel over from cycle to cycle, its seam blended
     if (setup.loop && setup.motion.num_frames > 2) {
       sim.loop_displacements_[c] = anim::MakeLoopable(setup.motion, setup.body.bodies[0].joint);

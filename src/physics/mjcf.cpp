@@ -18,20 +18,6 @@ std::string QuatText(const Quat& q) {
   return fmt::format("{} {} {} {}", Num(q.w()), Num(q.x()), Num(q.y()), Num(q.z()));
 }
 
-// [m] height that puts the lowest point of the reference pose's geometry on the ground.
-double RestLift(const anim::BodyModel& m) {
-  std::vector<Transform> frame(m.bodies.size());
-  double lowest = 0;
-  for (std::size_t b = 0; b < m.bodies.size(); ++b) {
-    const anim::Body& body = m.bodies[b];
-    if (body.parent >= 0) {
-      frame[b] = frame[body.parent] * Transform{body.rotation_in_parent, body.position_in_parent};
-    }
-    lowest = std::min(lowest, anim::LowestPoint(body, frame[b]));
-  }
-  return -lowest;
-}
-
 void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth, double x) {
   const anim::Body& body = c.body.bodies[b];
   const std::string indent(static_cast<std::size_t>(2 * depth), ' ');
@@ -39,7 +25,8 @@ void AppendBody(std::string& out, const CharacterSpec& c, int b, int depth, doub
   // the root starts lifted so the reference pose stands on the ground, characters side by side
   // 2 m apart so they do not overlap before their states are set (this is what MuJoCo's viewer
   // shows)
-  const Vec3 pos = body.parent < 0 ? Vec3(x, 0, RestLift(c.body)) : body.position_in_parent;
+  const Vec3 pos =
+      body.parent < 0 ? Vec3(x, 0, anim::StandingPelvisHeight(c.body)) : body.position_in_parent;
   // the reference pose is every joint's zero, so ranges are measured from standing
   const Quat quat = body.parent < 0 ? Quat::Identity() : body.rotation_in_parent;
   out += fmt::format("{}<body name=\"{}\" pos=\"{}\" quat=\"{}\">\n", indent, name, Vec(pos),

@@ -64,7 +64,8 @@ Simulation Make(CharacterSetup setup, std::vector<physics::ObjectSpec> objects =
   return std::move(*sim);
 }
 
-// y = 1, default gains: mean <= 2 cm, max <= 6 cm over whole walk and kick clips; no fall.
+// y = 1, default gains: mean <= 2 cm, max <= 6 cm over whole walk and kick clips (the issue's
+// bounds; measured 0.26-0.31 cm and 2.3-3.9 cm, pinned at about twice the mean); no fall.
 class TrackingTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(TrackingTest, KinematicLimitTracksWholeClip) {
@@ -75,7 +76,7 @@ TEST_P(TrackingTest, KinematicLimitTracksWholeClip) {
   const RunFigures r = Simulate(sim, duration);
   RecordProperty("mean_cm", std::to_string(100 * r.mean));
   RecordProperty("max_cm", std::to_string(100 * r.max));
-  EXPECT_LE(r.mean, 0.02);
+  EXPECT_LE(r.mean, 0.006);
   EXPECT_LE(r.max, 0.06);
   EXPECT_FALSE(r.fell);
   EXPECT_EQ(r.divergences, 0);
@@ -144,7 +145,7 @@ TEST_P(HeldEndTest, HoldsTheLastPoseAsWellAsTheClip) {
   RecordProperty("max_cm", std::to_string(100 * worst));
   EXPECT_EQ(ends, 1);
   EXPECT_NEAR(sim.totals(0).motion_end_time, 0.5, 0.002);
-  EXPECT_LE(sum / steps, 0.02);
+  EXPECT_LE(sum / steps, 0.006);  // measured 0.14-0.30 cm (max 1.9-3.8 cm)
   EXPECT_LE(worst, 0.06);
   EXPECT_LE(sim.metrics(0).tracking_error_mean, 0.02) << "still held at the end";
 }
@@ -179,8 +180,8 @@ TEST(LoopTest, AMinuteOfALoopedWalk) {
   RecordProperty("mean_cm", std::to_string(100 * sum / steps));
   RecordProperty("max_cm", std::to_string(100 * worst));
   EXPECT_EQ(sim.MotionCycle(0, sim.time()), static_cast<int>(60.0 / cycle));
-  EXPECT_LE(sum / steps, 0.02);
-  EXPECT_LE(worst, 0.06);
+  EXPECT_LE(sum / steps, 0.006);  // measured 0.25 cm
+  EXPECT_LE(worst, 0.045);        // measured 2.2 cm
   // a walk turning left turns on and on: about as much per cycle as the clip does
   EXPECT_GT(std::abs(turned), 2 * kPi) << "the heading was not carried over";
   EXPECT_GT((sim.state(0).com - start).head<2>().norm(), 0.5);

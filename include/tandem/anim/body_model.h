@@ -135,6 +135,10 @@ std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Tr
 // [m] Centre of mass of the whole body, world frame, from the joints' world transforms.
 Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w);
 
+// [m] How high the pelvis's frame stands above the lowest point of the geometry in the body
+// model's reference pose: its standing height, where a model placed on the ground puts it.
+double StandingPelvisHeight(const BodyModel& model);
+
 }  // namespace tandem::anim
 
 namespace tandem::anim {
