@@ -65,6 +65,8 @@ int RunInfo(const InfoArgs& args) {
     j["leading_frames"] = prep ? nlohmann::json(prep->leading_frames) : nlohmann::json(nullptr);
     j["planted_max_m"] =
         prep ? nlohmann::json(prep->planting.max_correction) : nlohmann::json(nullptr);
+    j["swing_lift_max_m"] =
+        prep ? nlohmann::json(prep->planting.max_swing_lift) : nlohmann::json(nullptr);
     j["body_model"] = body ? nlohmann::json(body->num_bodies()) : nlohmann::json(body.error().why);
     j["warnings"] = info.warnings;
     std::printf("%s\n", j.dump(2).c_str());
@@ -95,6 +97,9 @@ int RunInfo(const InfoArgs& args) {
     std::printf("  feet planted    by up to %.1f cm on %d + %d resting frames\n",
                 100 * prep->planting.max_correction, prep->planting.stance_frames[0],
                 prep->planting.stance_frames[1]);
+    std::printf("  swings lifted   by up to %.1f cm on %d + %d frames (to clear the floor)\n",
+                100 * prep->planting.max_swing_lift, prep->planting.lifted_swing_frames[0],
+                prep->planting.lifted_swing_frames[1]);
     std::printf("  body model      %d bodies\n", body->num_bodies());
   } else {
     std::printf("  body model      none: %s\n", body.error().why.c_str());

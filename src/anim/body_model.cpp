@@ -683,13 +683,23 @@ std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Tr
 
 double StandingPelvisHeight(const BodyModel& model) {
   std::vector<Transform> frame(model.bodies.size());
+  for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+    const Body& body = model.bodies[b];
+    frame[b] = frame[body.parent] * Transform{body.rotation_in_parent, body.position_in_parent};
+  }
+  // a rig's zero pose need not stand along its Z (Bandai's lies along -X, a knee bent): the pose
+  // is measured along the way from the pelvis to its feet, where its longer leg reaches
+  Vec3 down = -Vec3::UnitZ();
+  const int feet[2] = {model.segment_to_body[static_cast<int>(Segment::kFootLeft)],
+                       model.segment_to_body[static_cast<int>(Segment::kFootRight)]};
+  if (feet[0] > 0 && feet[1] > 0) {
+    const Vec3 mid = 0.5 * (frame[feet[0]].translation + frame[feet[1]].translation);
+    if (mid.norm() > 1e-6) down = mid.normalized();
+  }
+  const Transform turn{Quat::FromTwoVectors(down, -Vec3::UnitZ()), Vec3::Zero()};
   double lowest = 0;
   for (std::size_t b = 0; b < model.bodies.size(); ++b) {
-    const Body& body = model.bodies[b];
-    if (body.parent >= 0) {
-      frame[b] = frame[body.parent] * Transform{body.rotation_in_parent, body.position_in_parent};
-    }
-    lowest = std::min(lowest, LowestPoint(body, frame[b]));
+    lowest = std::min(lowest, LowestPoint(model.bodies[b], turn * frame[b]));
   }
   return -lowest;
 }

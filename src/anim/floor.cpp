@@ -324,6 +324,40 @@ Planting PlantFeet(const BodyModel& model, Motion& motion, const FloorOptions& o
           (last >= 0 ? wp * -height[last] : 0.0) + (next[f] >= 0 ? wn * -height[next[f]] : 0.0);
       lift[side][f] = sum / std::max(1.0, wp + wn);
     }
+    for (int f = 0; f < n; ++f) {
+      out.max_correction = std::max(out.max_correction, std::abs(lift[side][f]));
+    }
+    // a swinging foot clears the floor: the clearance grows with the foot's speed (its slowest
+    // point's, so a foot rolling over its heel or toes is not lifted), smoothed over 40 ms so
+    // that a frame's speed noise does not reach the ankle
+    std::vector<double> clear(n, 0.0);
+    const double ramp = std::max(1e-6, 0.5 * options.swing_speed);
+    for (int f = 0; f < n; ++f) {
+      const double x = std::clamp((track.speed[f] - ramp) / ramp, 0.0, 1.0);
+      const double wanted = options.swing_clearance * x * x * (3 - 2 * x);
+      clear[f] = std::max(0.0, wanted - (height[f] + lift[side][f]));
+    }
+    // widened by the window before it is averaged over it, so that no frame gets less than it
+    // needs
+    std::vector<double> wide(n, 0.0);
+    for (int f = 0; f < n; ++f) {
+      if (rest[f]) continue;
+      for (int k = std::max(0, f - half); k <= std::min(n - 1, f + half); ++k) {
+        if (!rest[k]) wide[f] = std::max(wide[f], clear[k]);
+      }
+    }
+    for (int f = 0; f < n; ++f) {
+      if (rest[f]) continue;
+      double sum = 0;
+      int count = 0;
+      for (int k = std::max(0, f - half); k <= std::min(n - 1, f + half); ++k, ++count) {
+        sum += rest[k] ? clear[f] : wide[k];
+      }
+      const double raise = sum / count;
+      if (raise > 1e-4) ++out.lifted_swing_frames[side];
+      out.max_swing_lift = std::max(out.max_swing_lift, raise);
+      lift[side][f] += raise;
+    }
   }
 
   std::vector<Transform> scratch(nj);
@@ -339,7 +373,6 @@ Planting PlantFeet(const BodyModel& model, Motion& motion, const FloorOptions& o
           LiftAnkle(motion.skeleton, model.body(left ? Segment::kThighLeft : Segment::kThighRight),
                     model.body(left ? Segment::kShankLeft : Segment::kShankRight),
                     model.body(kFeet[side]), lift[side][f], pose, scratch);
-      out.max_correction = std::max(out.max_correction, std::abs(lift[side][f]));
       out.max_miss = std::max(out.max_miss, miss);
     }
     for (int j = 0; j < motion.num_joints(); ++j) r(f, j) = pose.rotations[j];

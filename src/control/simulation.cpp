@@ -24,6 +24,9 @@ constexpr double kContactGap = 0.1;
 constexpr double kLongestFlight = 1.0;
 constexpr double kUnsupportedMargin = 0.15;
 
+// [-] the least upward component of a contact's normal on a trunk part that it lies on
+constexpr double kLyingNormal = 0.7;
+
 // the bodies on which a character lies when it is down, and how far above the ground the
 // target's may be for a touch to mean a fall [m]
 constexpr anim::Segment kTrunkParts[] = {anim::Segment::kPelvis, anim::Segment::kAbdomen,
@@ -425,13 +428,17 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   bool supported = gripped;
   std::array<bool, kNumTrunkParts> trunk_down{};
   for (const physics::Contact& k : contacts) {
-    for (const auto& [self, other] : {std::pair{k.a, k.b}, {k.b, k.a}}) {
+    for (const auto& [self, other, up] :
+         {std::tuple{k.a, k.b, Vec3(-k.normal_w)}, {k.b, k.a, Vec3(k.normal_w)}}) {
       if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
       touching[self.body] = true;
       with[self.body] = other;
       if (!IsSupport(other, world_.spec())) continue;
       last_support_[c][self.body] = world_.time();
       supported = true;
+      // lying on something (up: the contact's normal into this body): a bar the head hits or a
+      // wall the back leans on is not the ground
+      if (up.z() < kLyingNormal) continue;
       for (int i = 0; i < kNumTrunkParts; ++i) {
         trunk_down[i] =
             trunk_down[i] || self.body == body.segment_to_body[static_cast<int>(kTrunkParts[i])];

@@ -170,6 +170,61 @@ TEST(PlantFeet, PutsEveryRestingFootOnTheFloor) {
   EXPECT_LT(planting.max_miss, 0.001);
 }
 
+// A captured swing skims the floor by millimetres (the Bandai walks' feet pass 3 to 8 mm above
+// it at 3 m/s before they land); planted, a foot that moves clears it by swing_clearance while
+// the stances stay on it.
+TEST(PlantFeet, ASwingingFootClearsTheFloor) {
+  Motion m = Shared("bandai2_walk_normal_001.bvh");
+  auto body = BuildBodyModel(m);
+  ASSERT_TRUE(body.ok());
+  MoveMotion(m, FitFloor(*body, m).level);
+  const FloorOptions options;
+  // per frame and foot: the lowest point, and the speed of the slowest joint the foot carries
+  const auto swing = [&](const Motion& motion, std::vector<double>& heights) {
+    const auto world = ForwardKinematicsClip(motion);
+    const std::size_t nj = motion.num_joints();
+    std::vector<double> speeds;
+    for (Segment s : {Segment::kFootLeft, Segment::kFootRight}) {
+      const Body& foot = body->body(s);
+      std::vector<int> carried{foot.joint};
+      for (int j = foot.joint + 1; j < motion.num_joints(); ++j) {
+        if (std::find(carried.begin(), carried.end(), motion.skeleton.parents[j]) !=
+            carried.end()) {
+          carried.push_back(j);
+        }
+      }
+      for (int f = 1; f + 1 < motion.num_frames; ++f) {
+        double slowest = 1e9;
+        for (int j : carried) {
+          const Vec3 d = world[(f + 1) * nj + j].translation - world[(f - 1) * nj + j].translation;
+          slowest = std::min(slowest, d.norm() * motion.frame_rate / 2);
+        }
+        speeds.push_back(slowest);
+        heights.push_back(LowestPoint(foot, world[f * nj + foot.joint]));
+      }
+    }
+    return speeds;
+  };
+  std::vector<double> before, after;
+  const std::vector<double> speed = swing(m, before);
+  const Planting planting = PlantFeet(*body, m, options);
+  swing(m, after);
+  int fast = 0, skimming = 0, low_after = 0;
+  for (std::size_t i = 0; i < speed.size(); ++i) {
+    if (speed[i] < options.swing_speed) continue;
+    ++fast;
+    skimming += before[i] < 0.01;
+    low_after += after[i] < options.swing_clearance - 0.002;
+  }
+  RecordProperty("fast_frames", std::to_string(fast));
+  RecordProperty("skimming_before", std::to_string(skimming));
+  RecordProperty("max_swing_lift_cm", std::to_string(100 * planting.max_swing_lift));
+  EXPECT_GT(skimming, 0) << "the capture's swing does not skim its floor";
+  EXPECT_EQ(low_after, 0) << "of " << fast << " fast frames";
+  EXPECT_GT(planting.lifted_swing_frames[0] + planting.lifted_swing_frames[1], 0);
+  EXPECT_LT(planting.max_swing_lift, options.swing_clearance + 0.01);
+}
+
 TEST(FootContacts, LongestFlightOfARunAndAWalk) {
   for (const auto& [name, lo, hi] : {std::tuple{"bandai2_run_normal_001.bvh", 0.1, 0.35},
                                      {"bandai2_walk_normal_001.bvh", 0.0, 0.0}}) {

@@ -227,13 +227,13 @@ TEST_P(HonestWalkTest, FeetOnTheFloorAndLittleResidualSupport) {
   EXPECT_FALSE(sim.metrics(0).has_fallen);
 }
 
-// measured: contact 78 / 84 / 90 / 99 %, height 1.2 / 0.9 / 0.8 / 0.3 cm, residual 5.7 / 3.9 /
-// 5.2 / 0.04 % (CMU 43-joint, CMU 31-joint, Bandai, CMU 31-joint at 30 fps)
+// measured: contact 100 / 97 / 99 / 99 %, height 0.2 / 0.1 / 0.2 / 0.4 cm, residual 0.6 / 0.5 /
+// 0.0 / 0.1 % (CMU 43-joint, CMU 31-joint, Bandai, CMU 31-joint at 30 fps)
 INSTANTIATE_TEST_SUITE_P(RigFamilies, HonestWalkTest,
-                         ::testing::Values(HonestWalk{"cmu_07_01_walk", 0.75, 0.013, 0.10},
-                                           HonestWalk{"cmu_12_01_walk", 0.8, 0.011, 0.08},
-                                           HonestWalk{"bandai2_walk_normal_001", 0.85, 0.01, 0.10},
-                                           HonestWalk{"cmu_18_01_walk", 0.95, 0.006, 0.01}));
+                         ::testing::Values(HonestWalk{"cmu_07_01_walk", 0.9, 0.005, 0.02},
+                                           HonestWalk{"cmu_12_01_walk", 0.9, 0.004, 0.02},
+                                           HonestWalk{"bandai2_walk_normal_001", 0.9, 0.005, 0.01},
+                                           HonestWalk{"cmu_18_01_walk", 0.9, 0.008, 0.01}));
 
 // A capture whose support is not in the scene (the iClone dangle hangs from a bar there is not)
 // is not held up: touching nothing, nothing but its joints acts on it (through the supports) and
@@ -363,13 +363,14 @@ TEST(SupportRuleTest, BallToTheChestDeflectsAndRecoversAcrossTheGait) {
     sum += f.deflection;
     recovered += f.recovered_error < 0.03;
   }
+  // measured 3.9-7.0 cm, 4.9 cm on average, and all 7 gone within a second (before the swings
+  // cleared the floor, the blows at 2.2 and 5.5 s made it step)
   EXPECT_GE(sum / std::size(times), 0.04);
-  // measured: 5 of 7 are gone within a second; at 2.2 and 5.5 s the blow makes it step
-  EXPECT_GE(recovered, 5);
+  EXPECT_GE(recovered, 6);
 }
 
 // Without the hit response the trunk's joint trackers, at full strength, hold the chest against
-// the ball (measured 1.9 cm at 1.5 s, 7.3 cm with it).
+// the ball (measured 1.9 cm at 1.5 s, 7.0 cm with it).
 TEST(SupportRuleTest, TheHitResponseGivesWayMore) {
   const HitFigures without = BallToTheChest(1.5, false);
   const HitFigures with = BallToTheChest(1.5, true);

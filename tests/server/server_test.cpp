@@ -226,9 +226,10 @@ TEST_F(ServerTest, PerformerDrivesItsCharacterDropoutHoldsReconnectResumes) {
 
 // Issue 4's acceptance: two performers drive two characters in one world and the characters
 // collide. The scene puts the second character 1 m beside the first; both performers stream the
-// same walking frame, the second's root 0.3 m beside the first's, so the second character is
-// pulled into the first and the two must push each other: the viewers are told of a contact
-// between the characters, and the two end up further apart than their targets.
+// same walking frame, the second's root 0.15 m beside the first's, so the targets' trunks overlap
+// and the characters must push each other: the viewers are told of a contact between the
+// characters, and from then on their trunks stay further apart than the targets' (they lean on
+// each other, loose as their support rule makes them, but do not pass through each other).
 TEST_F(ServerTest, TwoPerformersDriveTwoCharactersThatCollide) {
   StartServer(2, [](ServerSpec& spec) {
     auto other = control::PrepareCharacter("other", testing::WalkClip(), {}, 0, Vec3(1.0, 0, 0));
@@ -236,12 +237,34 @@ TEST_F(ServerTest, TwoPerformersDriveTwoCharactersThatCollide) {
     spec.simulation.characters[1] = std::move(*other);
     spec.idle_timeout = 10;  // the viewer only listens for longer than the usual 1 s
   });
+  std::vector<int> trunk;
+  {
+    auto setup = control::PrepareCharacter("probe", testing::WalkClip());
+    ASSERT_TRUE(setup);
+    for (anim::Segment s :
+         {anim::Segment::kPelvis, anim::Segment::kAbdomen, anim::Segment::kThorax}) {
+      trunk.push_back(setup->body.segment_to_body[static_cast<int>(s)]);
+    }
+  }
   WsClient viewer;
   JoinViewer(viewer);
   WsClient a, b;
   JoinPerformer(a, "actor");
   JoinPerformer(b, "other");
-  const Vec3 beside(0.3, 0, 0);
+  const Vec3 beside(0.15, 0, 0);
+  // the trunk's bodies, closest horizontally
+  const auto trunk_gap = [&](const json& state, const char* key) {
+    double gap = 1e9;
+    for (int b : trunk) {
+      const json& p0 = state["characters"][0][key];
+      const json& p1 = state["characters"][1][key];
+      gap = std::min(gap, std::hypot(p1[7 * b].get<double>() - p0[7 * b].get<double>(),
+                                     p1[7 * b + 1].get<double>() - p0[7 * b + 1].get<double>()));
+    }
+    return gap;
+  };
+  double closest = 1e9, gap_sum = 0, target_gap = 0;
+  int after_contact = 0;
   bool contact = false;
   json last;
   // frames at about 60 Hz for 1.5 s of simulated time (the server publishes as frames come in)
@@ -260,18 +283,24 @@ TEST_F(ServerTest, TwoPerformersDriveTwoCharactersThatCollide) {
         contact = true;
       }
     }
+    if (contact && last["characters"][0].contains("bodies") &&
+        last["characters"][1].contains("bodies")) {
+      const double gap = trunk_gap(last, "bodies");
+      closest = std::min(closest, gap);
+      gap_sum += gap;
+      target_gap = trunk_gap(last, "target");
+      ++after_contact;
+    }
   }
   EXPECT_TRUE(contact) << Log();
   ASSERT_TRUE(last.is_object());
   ASSERT_TRUE(last["characters"][0]["live"].get<bool>() && last["characters"][1]["live"]);
-  // the pelvis bodies: pushed apart beyond the 0.3 m their targets keep
-  const auto x = [&](int c, const char* key) {
-    return last["characters"][c][key][0].get<double>();
-  };
-  const double simulated = std::abs(x(1, "bodies") - x(0, "bodies"));
-  const double targets = std::abs(x(1, "target") - x(0, "target"));
-  EXPECT_NEAR(targets, 0.3, 0.01);
-  EXPECT_GT(simulated, targets + 0.01) << last.dump().substr(0, 2000);
+  // measured 0.16-0.19 m closest and 0.24-0.26 m on average against the targets' 0.15 m (the
+  // bodies' frames, not their geometry: two leaning trunks touch above their frames)
+  ASSERT_GT(after_contact, 20);
+  EXPECT_NEAR(target_gap, 0.15, 0.01);
+  EXPECT_GT(closest, target_gap) << last.dump().substr(0, 2000);
+  EXPECT_GT(gap_sum / after_contact, target_gap + 0.05);
 }
 
 TEST_F(ServerTest, EachFaultClosesOnlyItsConnection) {

@@ -136,7 +136,8 @@ std::vector<Transform> BodyTransforms(const BodyModel& model, std::span<const Tr
 Vec3 CenterOfMass(const BodyModel& model, std::span<const Transform> joints_w);
 
 // [m] How high the pelvis's frame stands above the lowest point of the geometry in the body
-// model's reference pose: its standing height, where a model placed on the ground puts it.
+// model's reference pose, measured along the way from the pelvis to the feet (a rig's zero pose
+// need not stand along Z): its standing height, where a model placed on the ground puts it.
 double StandingPelvisHeight(const BodyModel& model);
 
 }  // namespace tandem::anim

@@ -39,6 +39,12 @@ struct FloorOptions {
   // [m^2] ridge on the slope, per sample: the stance must span more than about sqrt(this) for
   // its slope to count, so a capture standing in place is not tilted by noise
   double slope_ridge = 0.05;
+  // [m] how far a swinging foot's lowest point clears the floor (PlantFeet): captured shoes skim
+  // it by a few millimetres, which a box foot tracking within a centimetre turns into a stubbed,
+  // early landing. The clearance fades in from half swing_speed [m/s] to swing_speed, above what
+  // a foot sliding on the floor does (a dancer's pivot or shuffle), which it leaves alone.
+  double swing_clearance = 0.025;
+  double swing_speed = 2.0;
 };
 
 // The floor of a capture, from the body model's feet (anim::LowestPoint). A capture in which no
@@ -51,18 +57,22 @@ void MoveMotion(Motion& motion, const Transform& move);
 
 // What PlantFeet did.
 struct Planting {
-  int stance_frames[2] = {0, 0};  // (left, right) frames a foot was planted in
-  double max_correction = 0;      // [m] largest height change of an ankle
-  double max_miss = 0;            // [m] largest distance left where a leg could not reach
+  int stance_frames[2] = {0, 0};        // (left, right) frames a foot was planted in
+  int lifted_swing_frames[2] = {0, 0};  // (left, right) swing frames lifted to clear the floor
+  double max_correction = 0;            // [m] largest height change of an ankle by the planting
+  double max_swing_lift = 0;            // [m] largest lift of a swinging foot to clear the floor
+  double max_miss = 0;                  // [m] largest distance left where a leg could not reach
 };
 
 // Puts each foot of a motion in floor coordinates (z = 0 the floor) on the floor where it rests:
 // in every frame a foot is low and slow (FloorOptions::rest_speed, rest_height), its lowest point
 // is moved to z = 0 by turning the hip and knee (an analytic two-bone solve about the body
 // model's knee hinge), the foot keeping its orientation; the change fades in and out over
-// `blend` [s] around each stance. Captures' stance heights scatter by a centimetre or two about
-// any plane (markers slip, the floor is not flat); a simulated foot that stands on the floor
-// needs a target that does too, or a stiff servo holds it in the air or pushes it into the ground.
+// `blend` [s] around each stance. A foot moving faster than FloorOptions::swing_speed is kept
+// FloorOptions::swing_clearance above the floor the same way (a swing that skims the floor).
+// Captures' stance heights scatter by a centimetre or two about any plane (markers slip, the floor
+// is not flat); a simulated foot that stands on the floor needs a target that does too, or a stiff
+// servo holds it in the air or pushes it into the ground.
 Planting PlantFeet(const BodyModel& model, Motion& motion, const FloorOptions& options = {},
                    double blend = 0.1);
 
