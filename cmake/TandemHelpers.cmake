@@ -5,6 +5,13 @@ add_library(tandem_build_flags INTERFACE)
 # initializers, the style the codebase uses for specs and jobs.
 target_compile_options(tandem_build_flags INTERFACE -Wall -Wextra -Wpedantic
                        -Wno-missing-field-initializers)
+# Debian's Ceres is a static libceres.a built without sanitizers, so its out-of-line copies of
+# Eigen's allocators use plain malloc/free. Under AddressSanitizer Eigen would switch our copies
+# to its handmade allocator (it does not trust ASan's malloc alignment), and whichever copy the
+# linker keeps can then free what the other allocated. One rule for every object keeps them the
+# same; glibc's malloc (and ASan's) returns 16-byte-aligned blocks on the platforms we build on,
+# and Eigen asserts it in debug builds.
+target_compile_definitions(tandem_build_flags INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 if(TANDEM_WARNINGS_AS_ERRORS)
   target_compile_options(tandem_build_flags INTERFACE -Werror)
 endif()
