@@ -55,3 +55,9 @@ target_include_directories(cipc_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/suppor
 target_compile_definitions(cipc_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 target_link_libraries(cipc_bench PRIVATE tandem::cipc tandem::io benchmark::benchmark
                       tandem_build_flags)
+
+# similarity_bench: the nearest frame of a 10 000-frame library by Eq. 1's similarity, PoseIndex
+# against the linear scan (budget: <= 50 us per query).
+add_executable(similarity_bench similarity_bench.cpp)
+target_link_libraries(similarity_bench PRIVATE tandem::anim tandem::core benchmark::benchmark
+                      tandem_build_flags)

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Runs the BVH and physics benchmarks and records them: bash benchmarks/run.sh BUILD_DIR
+# Runs the BVH, physics and pose-similarity benchmarks and records them:
+# bash benchmarks/run.sh BUILD_DIR
 #
-# Writes benchmarks/results/<machine>/bvh.csv and physics.csv (Google Benchmark's CSV: median,
-# mean, stddev and cv of each benchmark over the repetitions) and machine.txt beside them, then
-# prints our parse throughput against assimp's per file and the physics ratios. <machine> is
-# $TANDEM_BENCH_MACHINE, else "ci" when $CI is set, else the short host name. About 2.5 minutes
-# with the defaults; BENCH_MIN_TIME / PHYSICS_MIN_TIME [s per repetition] and BENCH_REPETITIONS
-# change that.
+# Writes benchmarks/results/<machine>/bvh.csv, physics.csv and similarity.csv (Google Benchmark's
+# CSV: median, mean, stddev and cv of each benchmark over the repetitions) and machine.txt beside
+# them, then prints our parse throughput against assimp's per file, the physics ratios and the
+# nearest-frame search against the linear scan. <machine> is $TANDEM_BENCH_MACHINE, else "ci" when
+# $CI is set, else the short host name. About 2.5 minutes with the defaults; BENCH_MIN_TIME /
+# PHYSICS_MIN_TIME / SIMILARITY_MIN_TIME [s per repetition] and BENCH_REPETITIONS change that.
 set -euo pipefail
 
 if [ $# -ne 1 ]; then
@@ -16,8 +17,10 @@ fi
 here=$(cd "$(dirname "$0")" && pwd)
 binary=$1/benchmarks/bvh_bench
 physics_binary=$1/benchmarks/physics_bench
+similarity_binary=$1/benchmarks/similarity_bench
 [ -x "$binary" ] || { echo "bench: no benchmark binary at $binary" >&2; exit 2; }
 [ -x "$physics_binary" ] || { echo "bench: no benchmark binary at $physics_binary" >&2; exit 2; }
+[ -x "$similarity_binary" ] || { echo "bench: no benchmark binary at $similarity_binary" >&2; exit 2; }
 if [ -n "${TANDEM_BENCH_MACHINE:-}" ]; then
   machine=$TANDEM_BENCH_MACHINE
 elif [ -n "${CI:-}" ]; then
@@ -29,6 +32,7 @@ out=$here/results/$machine
 mkdir -p "$out"
 csv=$out/bvh.csv
 physics_csv=$out/physics.csv
+similarity_csv=$out/similarity.csv
 
 "$binary" --benchmark_min_time="${BENCH_MIN_TIME:-1}" \
   --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
@@ -37,6 +41,10 @@ physics_csv=$out/physics.csv
 "$physics_binary" --benchmark_min_time="${PHYSICS_MIN_TIME:-0.2}" \
   --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
   --benchmark_out="$physics_csv.tmp" --benchmark_out_format=csv
+# the nearest frame of a 10 000-frame library: times per query in us
+"$similarity_binary" --benchmark_min_time="${SIMILARITY_MIN_TIME:-0.2}" \
+  --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
+  --benchmark_out="$similarity_csv.tmp" --benchmark_out_format=csv
 
 # Google Benchmark puts its context (date, CPUs, load) above the CSV header: keep the CSV clean
 # and the context in machine.txt. ("Library was built as DEBUG" there is about Debian's
@@ -52,10 +60,13 @@ physics_csv=$out/physics.csv
   sed '/^name,/,$d' "$csv.tmp"
   echo "physics_bench:"
   sed '/^name,/,$d' "$physics_csv.tmp"
+  echo "similarity_bench:"
+  sed '/^name,/,$d' "$similarity_csv.tmp"
 } > "$out/machine.txt"
 sed -n '/^name,/,$p' "$csv.tmp" > "$csv"
 sed -n '/^name,/,$p' "$physics_csv.tmp" > "$physics_csv"
-rm -f "$csv.tmp" "$physics_csv.tmp"
+sed -n '/^name,/,$p' "$similarity_csv.tmp" > "$similarity_csv"
+rm -f "$csv.tmp" "$physics_csv.tmp" "$similarity_csv.tmp"
 
 # ours / assimp per file, from the medians; rates are per CPU second (Google Benchmark's default)
 echo
@@ -121,6 +132,34 @@ awk -F, '
   END {
     for (i = 1; i <= k; ++i) printf "%-45s %10.0f steps/s  %.2fx one thread\n", order[i], r[order[i]], r[order[i]] / r[order[1]]
   }' "$physics_csv"
+
+# nearest frame by Eq. 1's similarity: medians of real time per query [us], PoseIndex::Nearest
+# against the linear scan (budget: <= 50 us per query)
+echo
+echo "Pose search (10 000 frames x 114 dims), median us per query from $similarity_csv:"
+awk -F, '
+  NR == 1 { for (i = 1; i <= NF; ++i) { gsub(/"/, "", $i); col[$i] = i }; next }
+  { gsub(/"/, "") }
+  $1 ~ /_median$/ {
+    name = $1; sub(/_median$/, "", name)
+    t[name] = $col["real_time"]
+    if (name ~ /^BM_PoseIndexNearest\/near\//) { split(name, p, "/"); blocks[++nb] = p[3] }
+  }
+  END {
+    scan = t["BM_PoseIndexBruteForce"]
+    printf "%-8s %10s %10s %9s   (block size 32, the default)\n", "queries", "nearest", "scan", "speedup"
+    split("near far mixed", kinds, " ")
+    for (k = 1; k <= 3; ++k) {
+      n = t["BM_PoseIndexNearest/" kinds[k] "/32"]
+      printf "%-8s %10.1f %10.1f %8.2fx\n", kinds[k], n, scan, (n > 0 ? scan / n : 0)
+    }
+    printf "\nnearest by block size (%d: one block, early abandoning alone):\n", blocks[nb]
+    printf "%6s %10s %10s %10s\n", "block", "near", "far", "mixed"
+    for (i = 1; i <= nb; ++i) {
+      b = blocks[i]
+      printf "%6s %10.1f %10.1f %10.1f\n", b, t["BM_PoseIndexNearest/near/" b], t["BM_PoseIndexNearest/far/" b], t["BM_PoseIndexNearest/mixed/" b]
+    }
+  }' "$similarity_csv"
 
 # the live server on loopback (docs/performance.md): 4 performers, 16 viewers, 10 s
 server_binary=$1/benchmarks/server_bench
