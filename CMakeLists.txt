@@ -35,6 +35,8 @@ add_subdirectory(src/physics)
 add_subdirectory(src/models)
 add_subdirectory(src/cipc)
 add_subdirectory(src/recognition)
+add_subdirectory(src/controllers)
+add_subdirectory(src/supervisor)
 if(TANDEM_BUILD_SERVER)
   find_package(Boost 1.74 REQUIRED)  # Beast and Asio, header-only
   find_package(Threads REQUIRED)

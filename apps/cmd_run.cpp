@@ -175,6 +175,9 @@ int RunScene(const RunArgs& args) {
 
   auto sim = control::Simulation::Create(std::move(spec));
   if (!sim) return Fail(sim.error().message());
+  // supervised characters switch controllers inside every step (supervisor/supervisor.h)
+  auto supervisors = AddSupervisors(built->supervisors, *sim);
+  if (!supervisors) return Fail(supervisors.error().message());
   // a dynamic LS character's frames are composed as the simulation reaches them, with what the
   // simulated body touches (control/ls_stream.h: landed feet are constrained for the character;
   // scene setup composed only the first ones, for the start state); a kinematic character's
@@ -224,6 +227,7 @@ int RunScene(const RunArgs& args) {
     for (std::size_t g = 0; g < sim->spec().characters[c].grips.size(); ++g) {
       csv += fmt::format(",{}.grip_distance_m.{}", n, g);
     }
+    if ((*supervisors)[c]) csv += fmt::format(",{0}.controller,{0}.dynamic", n);
     // an LS character: x per body (at the body's joint) and the effectors it touches with
     const control::CharacterSetup& setup = sim->spec().characters[c];
     if (setup.ls) {
@@ -283,6 +287,9 @@ int RunScene(const RunArgs& args) {
       for (double y : m.y) csv += fmt::format(",{:.4f}", y);
       for (double e : m.body_errors) csv += fmt::format(",{:.5f}", e);
       for (double d : m.grip_distances) csv += fmt::format(",{:.5f}", d);
+      if (const supervisor::Supervisor* sup = (*supervisors)[c]) {
+        csv += fmt::format(",{},{:d}", sup->active().name(), sim->dynamic(c));
+      }
       const anim::Pose simulated = sim->SimulatedPose(c);
       recorded[c].simulated.AppendFrame(simulated);
       // an LS character: how far the simulated effectors are from the repair's targets
@@ -408,7 +415,20 @@ int RunScene(const RunArgs& args) {
                        {"error_mean_m", held > 0 ? r.grip_error_sum[g] / held : 0.0},
                        {"error_max_m", held > 0 ? r.grip_error_max[g] : 0.0}});
     }
+    // the supervisor: every switch, and the momentum the character had at it
+    nlohmann::json switches = nullptr;
+    if (const supervisor::Supervisor* sup = (*supervisors)[c]) {
+      switches = nlohmann::json::array();
+      for (const supervisor::ControllerSwitch& w : sup->switches()) {
+        switches.push_back({{"time_s", w.time},
+                            {"from", sup->controller(w.from).name()},
+                            {"to", sup->controller(w.to).name()},
+                            {"transition", supervisor::TransitionName(w.transition)},
+                            {"reason", w.reason}});
+      }
+    }
     characters.push_back({{"name", name},
+                          {"controller_switches", switches},
                           {"ls", ls},
                           {"grips", grips},
                           {"tracking_error_mean_m", r.steps ? r.error_sum / r.steps : 0.0},

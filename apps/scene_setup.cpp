@@ -267,6 +267,112 @@ Result<recognition::PhaseFollowerSpec> LoadFollower(const io::SceneLs& ls, const
 
 }  // namespace
 
+namespace {
+
+// A controller's clip made a motion of the character: its pasted-on lead-in dropped, retargeted
+// through the body model when it is of another skeleton (anim/retarget.h), put on its floor.
+Result<anim::Motion> LoadClip(const std::filesystem::path& file,
+                              const control::CharacterSetup& setup, const std::string& where) {
+  auto bvh = io::ReadBvh(file);
+  if (!bvh) return bvh.error();
+  const anim::Motion& capture = bvh->motion;
+  const int leading = anim::LeadingPoseFrames(capture);
+  anim::Motion clip =
+      leading > 0 ? anim::ExtractRange(capture, leading / capture.frame_rate, capture.duration())
+                  : capture;
+  const anim::Skeleton& skeleton = setup.motion.skeleton;
+  // the same rig of the same performer (bones within a millimetre) plays as it is; anything
+  // else is retargeted, so its feet land where the character's legs reach
+  bool same = clip.skeleton.names == skeleton.names && clip.skeleton.parents == skeleton.parents;
+  for (int j = 0; same && j < skeleton.num_joints(); ++j) {
+    same = (clip.skeleton.rest_offsets[j] - skeleton.rest_offsets[j]).norm() < 1e-3;
+  }
+  if (!same) {
+    auto source_body = anim::BuildBodyModel(clip);
+    if (!source_body) {
+      Error e = source_body.error();
+      e.where = fmt::format("{} ({})", where, file.string());
+      return e;
+    }
+    clip = anim::RetargetMotion(clip, *source_body, skeleton, setup.body, setup.motion.frame(0));
+  }
+  return control::PlaceMotion(clip, setup.body, 0, Vec3::Zero());
+}
+
+Result<SupervisorSetup> BuildSupervisor(const io::SceneCharacter& c,
+                                        const control::CharacterSetup& setup, int character) {
+  const io::SceneSupervisor& s = *c.supervisor;
+  SupervisorSetup out;
+  out.spec =
+      supervisor::SupervisorSpec{.character = character,
+                                 .rate = s.rate,
+                                 .blend_time = s.blend_time,
+                                 .blend = s.blend == "linear" ? supervisor::BlendCurve::kLinear
+                                                              : supervisor::BlendCurve::kSpline,
+                                 .kk_blend_time = s.kk_blend_time,
+                                 .start = s.start,
+                                 .passive = s.passive};
+  std::vector<io::SceneControllerDef> defs = c.controllers;
+  if (defs.empty()) {
+    defs.push_back(io::SceneControllerDef{.name = "motion", .loop = c.loop, .where = s.where});
+  }
+  for (const io::SceneControllerDef& d : defs) {
+    controllers::ControllerConfig config{.name = d.name,
+                                         .type = d.type,
+                                         .where = d.where,
+                                         .loop = d.loop,
+                                         .threshold = d.threshold,
+                                         .contact_threshold = d.contact_threshold,
+                                         .passive = d.passive,
+                                         .kd = setup.kd,
+                                         .settle_time = d.settle_time,
+                                         .settle_error = d.settle_error};
+    config.weights.velocity_weight = d.velocity_weight;
+    for (const auto& [segment, weight] : d.weights) {
+      config.weights.segment[static_cast<int>(*anim::SegmentFromName(segment))] = weight;
+    }
+    if (d.clips.empty()) {
+      config.clips.push_back(setup.motion);
+    } else {
+      for (const std::filesystem::path& file : d.clips) {
+        auto clip = LoadClip(file, setup, d.where);
+        if (!clip) return clip.error();
+        config.clips.push_back(std::move(*clip));
+      }
+    }
+    out.controllers.push_back(std::move(config));
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<std::vector<const supervisor::Supervisor*>> AddSupervisors(
+    std::vector<std::optional<SupervisorSetup>>& setups, control::Simulation& sim) {
+  std::vector<const supervisor::Supervisor*> out(sim.num_characters(), nullptr);
+  const controllers::ControllerRegistry registry = controllers::DefaultControllerRegistry();
+  for (int c = 0; c < sim.num_characters() && c < static_cast<int>(setups.size()); ++c) {
+    if (!setups[c]) continue;
+    std::vector<controllers::PoolEntry> pool;
+    for (controllers::ControllerConfig& config : setups[c]->controllers) {
+      // the tracking controllers follow with the character's own KD, as the simulation set it up
+      // (its unsupported time derived from the motion)
+      config.kd = *sim.kd_params(c);
+      auto entries = registry.Create(config, sim.spec().characters[c].body);
+      if (!entries) return entries.error();
+      const int offset = static_cast<int>(pool.size());
+      for (controllers::PoolEntry& e : *entries) {
+        if (e.follow_through >= 0) e.follow_through += offset;
+        pool.push_back(std::move(e));
+      }
+    }
+    auto sup = supervisor::Supervisor::Create(setups[c]->spec, std::move(pool), sim);
+    if (!sup) return sup.error();
+    out[c] = static_cast<const supervisor::Supervisor*>(&sim.AddHook(std::move(*sup)));
+  }
+  return out;
+}
+
 Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
   // characters: capture, body model, placement in the world
   SceneSimulation out;
@@ -371,6 +477,12 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
                 setup.motion.translations.begin());
       std::copy(head.rotations.begin(), head.rotations.end(), setup.motion.rotations.begin());
       out.ls_example_times.back() = std::move(example_times);
+    }
+    out.supervisors.emplace_back();
+    if (c.supervisor) {
+      auto sup = BuildSupervisor(c, setup, static_cast<int>(spec.characters.size()));
+      if (!sup) return sup.error();
+      out.supervisors.back() = std::move(*sup);
     }
     spec.characters.push_back(std::move(setup));
   }

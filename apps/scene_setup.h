@@ -7,11 +7,19 @@
 #include <vector>
 
 #include "tandem/control/simulation.h"
+#include "tandem/controllers/registry.h"
 #include "tandem/core/error.h"
 #include "tandem/io/scene.h"
 #include "tandem/recognition/example_clock.h"
+#include "tandem/supervisor/supervisor.h"
 
 namespace tandem::apps {
+
+// A supervised character's supervisor and the definitions of its pool, clips loaded.
+struct SupervisorSetup {
+  supervisor::SupervisorSpec spec;
+  std::vector<controllers::ControllerConfig> controllers;
+};
 
 struct SceneSimulation {
   control::SimulationSpec spec;
@@ -34,8 +42,15 @@ struct SceneSimulation {
   // frames from again as the simulation reaches them (control/ls_stream.h)
   std::vector<anim::Motion> ls_performers;
   std::vector<std::vector<double>> ls_example_times;
+  // (ncharacters) the supervised characters' ([character.supervisor]), unset for the others
+  std::vector<std::optional<SupervisorSetup>> supervisors;
 };
 
 Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene);
+
+// The supervisors of `setups` (SceneSimulation::supervisors) created on `sim` and added to it as
+// hooks; per character the supervisor, or null for characters without one.
+Result<std::vector<const supervisor::Supervisor*>> AddSupervisors(
+    std::vector<std::optional<SupervisorSetup>>& setups, control::Simulation& sim);
 
 }  // namespace tandem::apps

@@ -10,7 +10,7 @@ tandem_add_test(core_test SOURCES core/math_test.cpp core/error_test.cpp LIBS ta
 tandem_add_test(anim_test
   SOURCES anim/kinematics_test.cpp anim/sampling_test.cpp anim/velocity_test.cpp
           anim/heading_test.cpp anim/body_model_test.cpp anim/contacts_test.cpp anim/ik_test.cpp
-          anim/floor_test.cpp
+          anim/floor_test.cpp anim/pose_index_test.cpp
   LIBS tandem::anim tandem::io)
 tandem_add_test(io_test
   SOURCES io/bvh_read_test.cpp io/bvh_malformed_test.cpp io/bvh_roundtrip_test.cpp
@@ -105,3 +105,9 @@ if(TANDEM_BUILD_SERVER)
   target_compile_definitions(serve_cli_test PRIVATE TANDEM_CLI_PATH="$<TARGET_FILE:tandem>")
   add_dependencies(serve_cli_test tandem)
 endif()
+
+# The second paper's controllers and supervisor on the project's own walk (small scenes, a few
+# seconds each).
+tandem_add_test(supervisor_test
+  SOURCES controllers/controllers_test.cpp supervisor/supervisor_test.cpp
+  LIBS tandem::supervisor tandem::controllers tandem::io)

@@ -12,7 +12,9 @@ declare -A allowed=(
   [recognition]="core anim recognition"
   [motion_graph]="core anim motion_graph"
   [cipc]="core anim models cipc"
-  [server]="core anim io physics control recognition server"
+  [controllers]="core anim physics control recognition motion_graph controllers"
+  [supervisor]="core anim physics control controllers supervisor"
+  [server]="core anim io physics control recognition controllers supervisor server"
 )
 status=0
 for module in "${!allowed[@]}"; do

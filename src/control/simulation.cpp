@@ -203,30 +203,25 @@ Transform Simulation::CycleDisplacement(int c, double t) const {
   return anim::RepeatDisplacement(loop_displacements_[c], MotionCycle(c, t));
 }
 
-namespace {
-
-// The target moved by a loop cycle's displacement: positions and frames turned and shifted,
-// velocities and accelerations turned.
-void Displace(const Transform& move, physics::KinematicState& s) {
-  for (Transform& b : s.bodies_w) b = move * b;
-  for (auto* v : {&s.linear_velocities_w, &s.angular_velocities_w, &s.com_accelerations_w,
-                  &s.angular_accelerations_w}) {
-    for (Vec3& x : *v) x = move.rotation * x;
-  }
+StepHook& Simulation::AddHook(std::unique_ptr<StepHook> hook) {
+  TANDEM_ASSERT(hook != nullptr, "a hook");
+  hooks_.push_back(std::move(hook));
+  return *hooks_.back();
 }
 
-// A held pose stands still: the velocities and accelerations of the clip's last frames are not
-// the target's once it stops there.
-void Stop(physics::KinematicState& s) {
-  for (auto* v : {&s.linear_velocities_w, &s.angular_velocities_w, &s.com_accelerations_w,
-                  &s.angular_accelerations_w}) {
-    std::fill(v->begin(), v->end(), Vec3::Zero());
+void Simulation::SetDynamic(int c, bool dynamic) {
+  TANDEM_ASSERT(controllers_[c].has_value(), "a KD character");
+  if (dynamic == !world_.kinematic(c)) return;
+  if (dynamic) {
+    controllers_[c].emplace(spec_.characters[c].body, controllers_[c]->params());
+    // the last step's touch goes on: the impulse it gave is kept
+    world_.KeepStruckVelocities(c);
   }
+  world_.SetKinematic(c, !dynamic);
 }
-
-}  // namespace
 
 void Simulation::Step() {
+  for (const auto& hook : hooks_) hook->BeforeStep(*this);
   const double t_next = world_.time() + spec_.timestep;
 
   // aimed launches that are due
@@ -258,10 +253,11 @@ void Simulation::Step() {
       tracks_[c].Sample(setup.body, setup.motion, MotionTime(c, t_next), targets_[c]);
       if (setup.loop) {
         if (const int cycle = MotionCycle(c, t_next); cycle > 0) {
-          Displace(anim::RepeatDisplacement(loop_displacements_[c], cycle), targets_[c]);
+          physics::MoveKinematicState(anim::RepeatDisplacement(loop_displacements_[c], cycle),
+                                      targets_[c]);
         }
       } else if (setup.start + t_next > setup.motion.duration() + 0.5 * spec_.timestep) {
-        Stop(targets_[c]);
+        physics::StopKinematicState(targets_[c]);
         if (totals_[c].motion_end_time < 0) {
           totals_[c].motion_end_time = t_next;
           events_.push_back(
@@ -288,6 +284,7 @@ void Simulation::Step() {
     world_.GetCharacterState(c, states_[c]);
     Measure(c, world_.Contacts());
   }
+  for (const auto& hook : hooks_) hook->AfterStep(*this);
 }
 
 void Simulation::Throw(int object, int c, int b, const Vec3& from, double speed) {
@@ -394,11 +391,13 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   }
   m.contacts = static_cast<int>(std::count_if(
       contacts.begin(), contacts.end(), [&](const auto& k) { return InvolvesCharacter(k, c); }));
-  if (controllers_[c]) {
+  if (world_.kinematic(c)) {
+    m.y.assign(n, 1.0);
+  } else if (controllers_[c]) {
     const auto y = controllers_[c]->y();
     m.y.assign(y.begin(), y.end());
   } else {
-    m.y.assign(n, setup.controller == ControllerKind::kKinematic ? 1.0 : 0.0);
+    m.y.assign(n, 0.0);
   }
   // what holds it up besides its joints and contacts: the servos and the grips
   const bool kinematic = world_.kinematic(c);
@@ -511,7 +510,7 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
     total.grip_impulse += m.grip_force.norm() * dt;
     if (!m.supported && !kinematic) total.unsupported_time += dt;
     total.longest_unsupported = std::max(total.longest_unsupported, m.unsupported_time);
-    if (controllers_[c] && controllers_[c]->released()) {
+    if (controllers_[c] && !kinematic && controllers_[c]->released()) {
       if (total.released_time == 0) {
         events_.push_back({"unsupported", world_.time(), setup.name,
                            fmt::format("touched nothing for {:.2f} s, longer than its motion "

@@ -1,6 +1,7 @@
 #include "tandem/io/scene.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -33,9 +34,24 @@ constexpr std::size_t kMaxSceneBytes = std::size_t{16} << 20;
 // The keys of each table, in the order docs/scene-format.md lists them.
 constexpr std::string_view kSceneKeys[] = {"duration",    "timestep",  "gravity", "ground_friction",
                                            "output_rate", "character", "object"};
-constexpr std::string_view kCharacterKeys[] = {"name", "motion", "start",   "loop",  "offset",
-                                               "yaw",  "mass",   "mapping", "scale", "controller",
-                                               "kd",   "ls",     "grip"};
+constexpr std::string_view kCharacterKeys[] = {
+    "name",  "motion",     "start", "loop", "offset", "yaw",        "mass",       "mapping",
+    "scale", "controller", "kd",    "ls",   "grip",   "supervisor", "controllers"};
+constexpr std::string_view kSupervisorKeys[] = {"rate",          "blend", "blend_time",
+                                                "kk_blend_time", "start", "passive"};
+constexpr std::string_view kBlends[] = {"spline", "linear"};
+constexpr std::string_view kControllerDefKeys[] = {"name",
+                                                   "type",
+                                                   "clips",
+                                                   "loop",
+                                                   "threshold",
+                                                   "contact_threshold",
+                                                   "velocity_weight",
+                                                   "weights",
+                                                   "passive",
+                                                   "settle_time",
+                                                   "settle_error"};
+constexpr std::string_view kControllerTypes[] = {"clip"};
 constexpr std::string_view kGripKeys[] = {"segment", "target", "start", "end"};
 constexpr std::string_view kLsKeys[] = {"actions",
                                         "action",
@@ -270,6 +286,79 @@ Status ReadLs(const Locator& locator, const toml::table& table, std::string path
   return {};
 }
 
+// A list of strings (names, paths).
+Status ReadStrings(const TableReader& t, std::string_view key, std::vector<std::string>* out) {
+  const toml::node* node = t.Find(key);
+  if (!node) return {};
+  const toml::array* array = node->as_array();
+  if (!array) {
+    return t.At(*node, fmt::format("{} must be an array of strings, got {}", t.PathOf(key),
+                                   TypeName(*node)));
+  }
+  out->clear();
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    const toml::node& e = *array->get(i);
+    if (!e.is_string() || (**e.as_string()).empty()) {
+      return t.At(e, fmt::format("{}[{}] must be a non-empty string", t.PathOf(key), i));
+    }
+    out->push_back(**e.as_string());
+  }
+  return {};
+}
+
+Status ReadSupervisor(const Locator& locator, const toml::table& table, std::string path,
+                      SceneSupervisor* sup) {
+  const TableReader t(locator, table, std::move(path));
+  if (Status s = t.CheckKeys(kSupervisorKeys); !s) return s;
+  sup->where = FilePlace(locator.file(), static_cast<int>(table.source().begin.line),
+                         static_cast<int>(table.source().begin.column));
+  if (Status s = t.Number("rate", kPositive, &sup->rate); !s) return s;
+  if (Status s = t.Choice("blend", kBlends, &sup->blend); !s) return s;
+  if (Status s = t.Number("blend_time", kPositive, &sup->blend_time); !s) return s;
+  if (Status s = t.Number("kk_blend_time", kPositive, &sup->kk_blend_time); !s) return s;
+  if (Status s = t.Text("start", &sup->start); !s) return s;
+  if (Status s = ReadStrings(t, "passive", &sup->passive); !s) return s;
+  return {};
+}
+
+Status ReadControllerDef(const Locator& locator, const toml::table& table, std::string path,
+                         const std::filesystem::path& scene_file,
+                         const std::vector<std::string>& taken, SceneControllerDef* def) {
+  const TableReader t(locator, table, std::move(path));
+  if (Status s = t.CheckKeys(kControllerDefKeys); !s) return s;
+  def->where = FilePlace(locator.file(), static_cast<int>(table.source().begin.line),
+                         static_cast<int>(table.source().begin.column));
+  if (Status s = ReadName(t, taken, &def->name); !s) return s;
+  if (Status s = t.Choice("type", kControllerTypes, &def->type); !s) return s;
+  std::vector<std::string> clips;
+  if (Status s = ReadStrings(t, "clips", &clips); !s) return s;
+  for (const std::string& clip : clips) def->clips.push_back(Resolve(scene_file, clip));
+  if (Status s = t.Boolean("loop", &def->loop); !s) return s;
+  if (Status s = t.Number("threshold", kNonNegative, &def->threshold); !s) return s;
+  if (Status s = t.Number("contact_threshold", kNonNegative, &def->contact_threshold); !s) {
+    return s;
+  }
+  if (Status s = t.Number("velocity_weight", kNonNegative, &def->velocity_weight); !s) return s;
+  auto weights = t.Table("weights");
+  if (!weights) return weights.error();
+  if (*weights) {
+    const TableReader w(locator, **weights, t.PathOf("weights"));
+    for (const auto& [key, value] : **weights) {
+      if (!anim::SegmentFromName(key.str())) {
+        return locator.At(key.source(), fmt::format("{} has unknown segment '{}' (known: {})",
+                                                    w.path(), key.str(), SegmentNames()));
+      }
+      double v = 0;
+      if (Status s = w.Number(key.str(), kNonNegative, &v); !s) return s;
+      def->weights[std::string(key.str())] = v;
+    }
+  }
+  if (Status s = ReadStrings(t, "passive", &def->passive); !s) return s;
+  if (Status s = t.Number("settle_time", kPositive, &def->settle_time); !s) return s;
+  if (Status s = t.Number("settle_error", kPositive, &def->settle_error); !s) return s;
+  return {};
+}
+
 Status ReadCharacter(const Locator& locator, const toml::table& table, std::string path,
                      const std::filesystem::path& scene_file, const std::vector<std::string>& taken,
                      SceneCharacter* c) {
@@ -341,6 +430,48 @@ Status ReadCharacter(const Locator& locator, const toml::table& table, std::stri
                                               g.PathOf("start"), *grip.end, grip.start));
     }
     c->grips.push_back(grip);
+  }
+  auto supervisor = t.Table("supervisor");
+  if (!supervisor) return supervisor.error();
+  auto defs = t.Tables("controllers");
+  if (!defs) return defs.error();
+  if ((*supervisor || !defs->empty()) && c->controller != SceneController::kKd) {
+    const char* key = *supervisor ? "supervisor" : "controllers";
+    return t.At(*t.Find(key),
+                fmt::format("{} needs controller = \"kd\": its dynamic controllers are KD "
+                            "controllers (its kinematic ones play clips)",
+                            t.PathOf(key)));
+  }
+  if (!defs->empty() && !*supervisor) {
+    return t.At(*t.Find("controllers"),
+                fmt::format("{} needs a [{}] to switch between them", t.PathOf("controllers"),
+                            t.PathOf("supervisor")));
+  }
+  if (*supervisor) {
+    c->supervisor.emplace();
+    if (Status s = ReadSupervisor(locator, **supervisor, t.PathOf("supervisor"), &*c->supervisor);
+        !s) {
+      return s;
+    }
+  }
+  std::vector<std::string> pool;
+  for (std::size_t i = 0; i < defs->size(); ++i) {
+    SceneControllerDef def;
+    if (Status s = ReadControllerDef(locator, *(*defs)[i],
+                                     fmt::format("{}[{}]", t.PathOf("controllers"), i), scene_file,
+                                     pool, &def);
+        !s) {
+      return s;
+    }
+    pool.push_back(def.name);
+    c->controllers.push_back(std::move(def));
+  }
+  if (c->supervisor && !c->supervisor->start.empty() && !pool.empty() &&
+      std::find(pool.begin(), pool.end(), c->supervisor->start) == pool.end()) {
+    const TableReader st(locator, **supervisor, t.PathOf("supervisor"));
+    return st.At(*st.Find("start"),
+                 fmt::format("{} '{}' is not a controller of the pool (known: {})",
+                             st.PathOf("start"), c->supervisor->start, fmt::join(pool, ", ")));
   }
   return {};
 }

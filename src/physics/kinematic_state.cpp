@@ -7,6 +7,21 @@
 
 namespace tandem::physics {
 
+void MoveKinematicState(const Transform& move, KinematicState& s) {
+  for (Transform& b : s.bodies_w) b = move * b;
+  for (auto* v : {&s.linear_velocities_w, &s.angular_velocities_w, &s.com_accelerations_w,
+                  &s.angular_accelerations_w}) {
+    for (Vec3& x : *v) x = move.rotation * x;
+  }
+}
+
+void StopKinematicState(KinematicState& s) {
+  for (auto* v : {&s.linear_velocities_w, &s.angular_velocities_w, &s.com_accelerations_w,
+                  &s.angular_accelerations_w}) {
+    std::fill(v->begin(), v->end(), Vec3::Zero());
+  }
+}
+
 KinematicState SampleKinematicState(const anim::BodyModel& model, const anim::Motion& motion,
                                     double t, double h) {
   const double t0 = std::max(0.0, t - h);

@@ -66,6 +66,9 @@ struct CharacterIds {
   // loads of the next step, world frame, at each body's centre of mass (nbodies)
   std::vector<Vec3> force_w, torque_w;
   bool loaded = false;
+  // a kinematic character's joint velocities as the last step integrated them, before it was
+  // put back on its target (World::GetStruckJointState)
+  std::vector<double> struck_qvel;
 };
 
 struct ObjectIds {
@@ -572,6 +575,27 @@ void World::GetJointState(int c, JointState& js) const {
   }
 }
 
+void World::GetStruckJointState(int c, JointState& js) const {
+  GetJointState(c, js);
+  const CharacterIds& ids = impl_->characters[c];
+  const anim::BodyModel& bm = impl_->spec.characters[c].body;
+  const bool struck = ids.kinematic && !ids.struck_qvel.empty();
+  // the body's velocity dofs
+  const auto qvel = [&](int b) {
+    return struck ? ids.struck_qvel.data() + (ids.dof[b] - ids.dof[0])
+                  : impl_->d()->qvel + ids.dof[b];
+  };
+  js.velocities[0] = ToVec(qvel(0) + 3);  // the free joint's angular part, local
+  for (int b = 1; b < bm.num_bodies(); ++b) {
+    const anim::Body& body = bm.bodies[b];
+    if (body.kind == anim::BodyJointKind::kHinge) {
+      js.velocities[b] = body.hinge_axis * *qvel(b);
+    } else if (body.kind == anim::BodyJointKind::kBall) {
+      js.velocities[b] = ToVec(qvel(b));
+    }
+  }
+}
+
 void World::GetJointDynamics(int c, Eigen::MatrixXd& mass, Eigen::VectorXd& bias) const {
   const mjModel* m = impl_->m();
   const mjData* d = impl_->d();
@@ -600,7 +624,18 @@ int World::JointDofIndex(int c, int body) const {
   return ids.dof[body] - ids.dof[0];
 }
 
-void World::SetKinematic(int c, bool kinematic) { impl_->characters[c].kinematic = kinematic; }
+void World::KeepStruckVelocities(int c) {
+  CharacterIds& ids = impl_->characters[c];
+  if (!ids.kinematic || ids.struck_qvel.empty()) return;
+  std::copy(ids.struck_qvel.begin(), ids.struck_qvel.end(), impl_->d()->qvel + ids.dof[0]);
+  impl_->stale = true;  // the velocity stage of the next step's mj_step1 sees them
+}
+
+void World::SetKinematic(int c, bool kinematic) {
+  CharacterIds& ids = impl_->characters[c];
+  if (ids.kinematic != kinematic) ids.struck_qvel.clear();
+  ids.kinematic = kinematic;
+}
 bool World::kinematic(int c) const { return impl_->characters[c].kinematic; }
 void World::SetKinematicTarget(int c, const KinematicState& target) {
   TANDEM_ASSERT(static_cast<int>(target.bodies_w.size()) == num_bodies(c),
@@ -682,6 +717,11 @@ void World::Step() {
   // having moved through the step with the target velocity they were given at the last one
   for (int c = 0; c < num_characters(); ++c) {
     if (w.characters[c].kinematic && w.characters[c].target) {
+      CharacterIds& ids = w.characters[c];
+      const int first = ids.dof[0];  // a character is one tree: its dofs are consecutive
+      int nv = 0;
+      for (const anim::Body& b : w.spec.characters[c].body.bodies) nv += VelocitySize(b.kind);
+      ids.struck_qvel.assign(d->qvel + first, d->qvel + first + nv);
       w.WriteState(c, *w.characters[c].target);
     }
   }

@@ -416,6 +416,52 @@ TEST_F(CliTest, ContactEventsAreOnePerTouch) {
   EXPECT_LE(ball, 5);  // thorax, abdomen, an arm: each body once
 }
 
+// A supervised walker (examples/bump.toml): kinematic on its passive floor, dynamic from the
+// step after the ball touches it, back on its clip once it has followed the walk through.
+TEST_F(CliTest, BumpSwitchesToPhysicsAtTheTouchAndBack) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "bump.toml";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream events(dir_ / "events.jsonl");
+  double first_touch = -1;
+  std::vector<nlohmann::json> switches;
+  for (std::string line; std::getline(events, line);) {
+    const auto e = nlohmann::json::parse(line);
+    if (e["kind"] == "contact_begin" && first_touch < 0 &&
+        e["detail"].get<std::string>().ends_with("touches ball")) {
+      first_touch = e["time_s"];
+    }
+    if (e["kind"] == "controller_switch") switches.push_back(e);
+  }
+  ASSERT_GE(first_touch, 1.5);
+  ASSERT_EQ(switches.size(), 2u);
+  EXPECT_NEAR(switches[0]["time_s"].get<double>(), first_touch, 1e-6);  // at the touching step
+  EXPECT_TRUE(switches[0]["detail"].get<std::string>().starts_with("K->D walk -> walk.tracking"));
+  EXPECT_TRUE(switches[1]["detail"].get<std::string>().starts_with("D->K walk.tracking -> walk"));
+  // measured: back at 2.89 s, 1.2 s after the touch (1 s of settling)
+  EXPECT_GT(switches[1]["time_s"].get<double>(), first_touch + 1.0);
+  EXPECT_LT(switches[1]["time_s"].get<double>(), first_touch + 2.0);
+  std::ifstream f(dir_ / "summary.json");
+  const auto summary = nlohmann::json::parse(f);
+  const auto& walker = summary["characters"][0];
+  EXPECT_EQ(walker["controller_switches"].size(), 2u);
+  EXPECT_EQ(walker["controller_switches"][0]["transition"], "K->D");
+  EXPECT_FALSE(walker["fell"].get<bool>());
+  // measured 0.5 cm mean, 8.1 cm max
+  EXPECT_LT(walker["tracking_error_mean_m"].get<double>(), 0.01);
+  EXPECT_LT(walker["tracking_error_max_m"].get<double>(), 0.16);
+  // metrics.csv: the controller of every frame
+  std::ifstream csv(dir_ / "metrics.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_NE(header.find(",walker.controller,walker.dynamic"), std::string::npos);
+  int tracking_frames = 0;
+  for (std::string line; std::getline(csv, line);) {
+    tracking_frames += line.find(",walk.tracking,1") != std::string::npos;
+  }
+  EXPECT_GT(tracking_frames, 60);  // 1.2 s at 60 Hz
+}
+
 // What `tandem run` says of how a capture was prepared and held (docs/cli.md): the CMU Daz
 // release's pasted rest pose skipped, its sloped floor levelled, the motion's end before the
 // scene's, per-foot contact in metrics.csv, the residual support in the summary.

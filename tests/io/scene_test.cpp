@@ -458,6 +458,73 @@ TEST(SceneTest, LsRecognizerKeysResolveAndKeepTheirPlaces) {
   EXPECT_TRUE(plain->characters[0].ls->recognizer_where.empty());
 }
 
+// A supervised character (second paper): its supervisor and a pool of two clip controllers.
+//  1 [[character]]
+//  2 name = "walker"
+//  3 motion = "walk.bvh"
+//  4 [character.supervisor]
+//  5 rate = 30
+//  6 blend = "linear"
+//  7 start = "walk"
+//  8 passive = ["mat"]
+//  9 [[character.controllers]]
+// 10 name = "walk"
+// 11 clips = ["clips/walk.bvh"]
+// 12 loop = true
+// 13 threshold = 0.3
+// 14 weights = { hand_l = 0.5 }
+// 15 [[character.controllers]]
+// 16 name = "getup"
+// 17 contact_threshold = 100
+const std::string kSupervised = R"(
+[[character]]
+name = "walker"
+motion = "walk.bvh"
+[character.supervisor]
+rate = 30
+blend = "linear"
+start = "walk"
+passive = ["mat"]
+[[character.controllers]]
+name = "walk"
+clips = ["clips/walk.bvh"]
+loop = true
+threshold = 0.3
+weights = { hand_l = 0.5 }
+[[character.controllers]]
+name = "getup"
+contact_threshold = 100
+)";
+
+TEST(SceneTest, SupervisorAndItsPool) {
+  auto parsed = ParseScene(kSupervised.substr(1), kSceneFile);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message();
+  const SceneCharacter& c = parsed->characters[0];
+  ASSERT_TRUE(c.supervisor);
+  EXPECT_EQ(c.supervisor->rate, 30);
+  EXPECT_EQ(c.supervisor->blend, "linear");
+  EXPECT_EQ(c.supervisor->blend_time, 0.5);  // defaults
+  EXPECT_EQ(c.supervisor->kk_blend_time, 0.5);
+  EXPECT_EQ(c.supervisor->start, "walk");
+  EXPECT_EQ(c.supervisor->passive, std::vector<std::string>{"mat"});
+  ASSERT_EQ(c.controllers.size(), 2u);
+  EXPECT_EQ(c.controllers[0].clips, std::vector<fs::path>{"/scenes/demo/clips/walk.bvh"});
+  EXPECT_TRUE(c.controllers[0].loop);
+  EXPECT_EQ(c.controllers[0].threshold, 0.3);
+  EXPECT_EQ(c.controllers[0].weights.at("hand_l"), 0.5);
+  EXPECT_EQ(c.controllers[0].where, "/scenes/demo/scene.toml:9:1");
+  EXPECT_EQ(c.controllers[1].type, "clip");
+  EXPECT_TRUE(c.controllers[1].clips.empty());  // the character's motion
+  EXPECT_EQ(c.controllers[1].contact_threshold, 100);
+  EXPECT_EQ(c.controllers[1].threshold, 0.2);
+  EXPECT_FALSE(parsed->characters[0].supervisor->where.empty());
+  // an old scene has none
+  auto plain = ParseScene("[[character]]\nname = \"a\"\nmotion = \"m.bvh\"\n", kSceneFile);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_FALSE(plain->characters[0].supervisor);
+  EXPECT_TRUE(plain->characters[0].controllers.empty());
+}
+
 struct Case {
   std::string name;
   std::string text;
@@ -614,6 +681,37 @@ std::vector<Case> Cases() {
        Replace(Replace(kLs, "actions = \"ACTIONS.toml\"", "example = \"raise.bvh\""),
                "  recognizer = \"models/raise.json\"\n", ""),
        7, 12, "character[0].ls.action needs actions (an ACTIONS.toml) or recognizer"},
+      {"SupervisorOfAKinematicCharacter",
+       Replace(kSupervised.substr(1), "motion = \"walk.bvh\"",
+               "motion = \"walk.bvh\"\ncontroller = \"kinematic\""),
+       5, 1, "character[0].supervisor needs controller = \"kd\""},
+      {"ControllersWithoutSupervisor",
+       Replace(kSupervised.substr(1),
+               "[character.supervisor]\nrate = 30\nblend = \"linear\"\n"
+               "start = \"walk\"\npassive = [\"mat\"]\n",
+               ""),
+       4, 1, "character[0].controllers needs a [character[0].supervisor]"},
+      {"SupervisorStartNotInPool",
+       Replace(kSupervised.substr(1), "start = \"walk\"", "start = \"run\""), 7, 9,
+       "character[0].supervisor.start 'run' is not a controller of the pool (known: walk, "
+       "getup)"},
+      {"SupervisorBlendChoice", Replace(kSupervised.substr(1), "\"linear\"", "\"cubic\""), 6, 9,
+       "character[0].supervisor.blend must be one of spline, linear"},
+      {"SupervisorRateZero", Replace(kSupervised.substr(1), "rate = 30", "rate = 0"), 5, 8,
+       "character[0].supervisor.rate must be > 0"},
+      {"ControllerUnknownType",
+       Replace(kSupervised.substr(1), "name = \"getup\"", "name = \"getup\"\ntype = \"cartwheel\""),
+       17, 8, "character[0].controllers[1].type must be one of clip, got 'cartwheel'"},
+      {"ControllerNameTwice", Replace(kSupervised.substr(1), "name = \"getup\"", "name = \"walk\""),
+       16, 8, "character[0].controllers[1].name 'walk' is already the name of"},
+      {"ControllerWeightUnknownSegment",
+       Replace(kSupervised.substr(1), "hand_l = 0.5", "wrist = 0.5"), 14, 13,
+       "character[0].controllers[0].weights has unknown segment 'wrist'"},
+      {"ControllerThresholdNegative",
+       Replace(kSupervised.substr(1), "threshold = 0.3", "threshold = -1"), 13, 13,
+       "character[0].controllers[0].threshold must be >= 0"},
+      {"ControllerClipsNotStrings", Replace(kSupervised.substr(1), "[\"clips/walk.bvh\"]", "[1]"),
+       11, 10, "character[0].controllers[0].clips[0] must be a non-empty string"},
   };
 }
 

@@ -157,11 +157,25 @@ struct CharacterTotals {
 struct SimulationEvent {
   // "contact_begin", "fall", "divergence", "launch", "motion_end" (the character's motion ended
   // and its last pose is held), "unsupported" (the airborne rule let go of a character that
-  // touched nothing for longer than it may)
+  // touched nothing for longer than it may), "controller_switch" (a supervisor's)
   std::string kind;
   double time = 0;        // [s]
   std::string character;  // or the object for launches
   std::string detail;
+};
+
+class Simulation;
+
+// Work done in every step beside the characters' controllers: a supervisor switching its
+// character between kinematic and dynamic control (supervisor/supervisor.h). BeforeStep runs
+// first in Simulation::Step, before the step's targets are sampled (it may set external targets,
+// switch characters, change KD parameters); AfterStep last, once the step is taken, its states
+// read and measured (the step's contacts are the world's).
+class StepHook {
+ public:
+  virtual ~StepHook() = default;
+  virtual void BeforeStep(Simulation& sim) = 0;
+  virtual void AfterStep(Simulation& sim) = 0;
 };
 
 class Simulation {
@@ -175,6 +189,19 @@ class Simulation {
   int num_characters() const { return static_cast<int>(spec_.characters.size()); }
 
   void Step();
+
+  // Hooks run in every step, in the order added (StepHook). The simulation owns them.
+  StepHook& AddHook(std::unique_ptr<StepHook> hook);
+
+  // Hands a KD character (ControllerKind::kKd) to physics or back to kinematic playback from the
+  // next step on. Its state is kept: a kinematic character moves with its target's velocities,
+  // so it keeps its momentum, and into physics it takes the velocities the last step's contacts
+  // gave it (World::KeepStruckVelocities). Its KD controller starts over (weights from the rule).
+  void SetDynamic(int character, bool dynamic);
+  bool dynamic(int character) const { return !world_.kinematic(character); }
+
+  // An event of a hook, logged with the simulation's own (TakeEvents).
+  void AddEvent(SimulationEvent event) { events_.push_back(std::move(event)); }
 
   // A target from outside the scene (a live performer's pose stream): from the next step on,
   // character c follows `target` (placed in the world, with velocities) instead of its motion,
@@ -252,6 +279,7 @@ class Simulation {
   std::vector<bool> aimed_done_;
   std::vector<int> first_grip_;  // (ncharacters) the world's index of each character's first grip
   std::vector<SimulationEvent> events_;
+  std::vector<std::unique_ptr<StepHook>> hooks_;
 };
 
 // Per effector (a segment; one without a body is never touching), whether character c of `sim`

@@ -99,6 +99,34 @@ struct SceneGrip {
   std::optional<double> end;   // [s] lets go; unset: holds to the end
 };
 
+// One controller of a supervised character's pool ([[character.controllers]]; the second
+// paper's controllers, controllers/registry.h).
+struct SceneControllerDef {
+  std::string name;  // unique in the pool; letters, digits, '_' and '-'
+  std::string type = "clip";
+  std::vector<std::filesystem::path> clips;  // BVH, resolved; empty: the character's motion
+  bool loop = false;                         // the clips play over and over (root motion)
+  double threshold = 0.2;                    // [rad] >= 0, Eq. 1: bids under this
+  double contact_threshold = 0;              // [rad] >= 0, a touch under this is absorbed
+  double velocity_weight = 0.1;              // [s] >= 0, Eq. 1's velocity weights per position's
+  std::map<std::string, double> weights;     // segment -> its position weight (>= 0), over defaults
+  std::vector<std::string> passive;          // objects and characters passive while it plays
+  double settle_time = 1.0;                  // [s] > 0, its tracking controller's
+  double settle_error = 0.05;                // [m] > 0
+  std::string where;                         // "file:line:column" of the definition
+};
+
+// A character's supervisor ([character.supervisor]).
+struct SceneSupervisor {
+  double rate = 60;                  // [Hz] > 0, arbitration
+  std::string blend = "spline";      // "spline" | "linear", D->K and K->K
+  double blend_time = 0.5;           // [s] > 0, D->K
+  double kk_blend_time = 0.5;        // [s] > 0, K->K
+  std::string start;                 // a controller of the pool; empty: the first
+  std::vector<std::string> passive;  // objects and characters always passive to the character
+  std::string where;
+};
+
 struct SceneCharacter {
   std::string name;              // unique; the first is the scene's main character
   std::filesystem::path motion;  // BVH, resolved against the scene file's folder
@@ -113,6 +141,10 @@ struct SceneCharacter {
   SceneKd kd;
   std::optional<SceneLs> ls;     // [character.ls]
   std::vector<SceneGrip> grips;  // [[character.grip]], kd and ragdoll characters only
+  // a supervisor over a pool of controllers (kd characters only); its pool is `controllers`, or
+  // without any, one clip controller "motion" playing the character's motion
+  std::optional<SceneSupervisor> supervisor;
+  std::vector<SceneControllerDef> controllers;
 };
 
 // A launch at `time`: either absolute (`position`, `velocity`) or aimed at a character's body

@@ -164,6 +164,12 @@ class World {
   double KineticEnergy(int character, const KinematicState& state) const;
   JointState GetJointState(int character) const;
   void GetJointState(int character, JointState& out) const;
+  // GetJointState with the velocities a kinematic character had at the end of the last step's
+  // integration, before it was put back on its target: what that step's contacts (a ball, a
+  // foot on it) would have done to it, for a supervisor deciding whether a touch matters. Of a
+  // dynamic character, its velocities. Here velocities[0] is the root's angular velocity in its
+  // own frame.
+  void GetStruckJointState(int character, JointState& out) const;
   // The character's joint-space dynamics now: the mass matrix M (nv x nv) and the bias C (nv,
   // Coriolis, centrifugal, gravity and passive) of M q_ddot + C = tau, in the order of its
   // dofs: the free root's 6 (linear world, angular local), then each body's joint (a ball's 3 in
@@ -176,6 +182,11 @@ class World {
   // the step, for the step's end time); through the step it moves with the target velocities,
   // so other bodies collide with it and are pushed while it is not.
   void SetKinematic(int character, bool kinematic);
+  // Gives a kinematic character the velocities the last step's integration left it with before
+  // it was put back on its target (GetStruckJointState): what that step's contacts did to it. A
+  // kinematic character handed to physics after a touch then carries the touch's impulse, as if
+  // it had been dynamic at the step of contact. Does nothing without such a step.
+  void KeepStruckVelocities(int character);
   bool kinematic(int character) const;
   void SetKinematicTarget(int character, const KinematicState& target);
 
@@ -228,6 +239,12 @@ Result<std::string> CharacterModelXml(const CharacterSpec& character);
 }  // namespace tandem::physics
 
 namespace tandem::physics {
+
+// The state moved rigidly by `move`: frames turned and shifted, velocities and accelerations
+// turned (a clip placed in the world, a loop cycle carried on).
+void MoveKinematicState(const Transform& move, KinematicState& state);
+// The state standing still: velocities and accelerations zero (a held last pose).
+void StopKinematicState(KinematicState& state);
 
 // The kinematic state of a character's bodies following a motion at time t [s]: body transforms
 // from forward kinematics, velocities by central differences over +-h [s] (one-sided at the

@@ -1,0 +1,113 @@
+// The supervisor of one character (second paper, §2.1 and §2.4-2.8): it owns a pool of
+// controllers (controllers/controller.h), keeps one active, and switches when the world or the
+// active controller says so:
+//   K→D  at the step after an active object or character first touches the kinematic
+//        character (unless its clip absorbs the touch, a secondary motion), to the clip's
+//        tracking controller, which follows through from where the clip was; the state is kept,
+//        so the character keeps its momentum;
+//   D→K  when the dynamic controller has succeeded or failed and a kinematic controller bids by
+//        Eq. 1; the character's state blends into the clip over blend_time;
+//   K→K  when a clip has ended and another bids; blended over kk_blend_time;
+//   D→D  when a dynamic controller has succeeded or failed and another's pre-condition holds.
+// Arbitration (asking the active controller's status and the others' bids) runs at `rate`;
+// touches are checked every physics step. Every switch is an event "controller_switch".
+//
+// Usage:
+//   auto sup = Supervisor::Create(spec, std::move(pool), sim);   // Result<unique_ptr<...>>
+//   Supervisor& s = static_cast<Supervisor&>(sim.AddHook(std::move(*sup)));
+//   while (...) sim.Step();           // the supervisor runs inside every step
+//   s.active().name();
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tandem/control/simulation.h"
+#include "tandem/controllers/controller.h"
+#include "tandem/core/error.h"
+#include "tandem/supervisor/blend.h"
+
+namespace tandem::supervisor {
+
+struct SupervisorSpec {
+  int character = 0;
+  double rate = 60;         // [Hz] arbitration, > 0
+  double blend_time = 0.5;  // [s] D→K (§2.5), > 0
+  BlendCurve blend = BlendCurve::kSpline;
+  double kk_blend_time = 0.5;  // [s] K→K (§2.7: 15 frames at 30 fps), > 0
+  std::string start;           // the controller active at time 0 (kinematic); empty: the first
+  std::vector<std::string> passive;  // objects and characters always passive to the character
+};
+
+using controllers::PoolEntry;
+
+enum class Transition {
+  kKinematicToDynamic,
+  kDynamicToKinematic,
+  kKinematicToKinematic,
+  kDynamicToDynamic
+};
+// "K->D", "D->K", "K->K", "D->D"
+const char* TransitionName(Transition t);
+
+struct ControllerSwitch {
+  double time = 0;         // [s] the first step under the new controller ends at this + timestep
+  int from = -1, to = -1;  // pool indices
+  Transition transition = Transition::kKinematicToDynamic;
+  std::string reason;
+  // [kg m/s], [kg m^2/s] the character's momentum when it switched (K→D: the same state goes on)
+  Vec3 linear_momentum = Vec3::Zero(), angular_momentum = Vec3::Zero();
+};
+
+class Supervisor final : public control::StepHook {
+ public:
+  // Fails for an empty pool, a start that is not a kinematic controller of it, a follow-through
+  // that is not a dynamic controller, a character that is not a KD character of `sim`, or bad
+  // rates and blend times. Puts the character under its start controller (kinematic) at once.
+  static Result<std::unique_ptr<Supervisor>> Create(SupervisorSpec spec,
+                                                    std::vector<PoolEntry> pool,
+                                                    control::Simulation& sim);
+
+  void BeforeStep(control::Simulation& sim) override;
+  void AfterStep(control::Simulation& sim) override;
+
+  const controllers::Controller& active() const { return *pool_[active_].controller; }
+  int active_index() const { return active_; }
+  int pool_size() const { return static_cast<int>(pool_.size()); }
+  const controllers::Controller& controller(int i) const { return *pool_[i].controller; }
+  const std::vector<ControllerSwitch>& switches() const { return switches_; }
+  const SupervisorSpec& spec() const { return spec_; }
+  // Whether the D→K or K→K blend runs now.
+  bool blending(double time) const { return blend_.active(time - blend_start_); }
+
+ private:
+  Supervisor(SupervisorSpec spec, std::vector<PoolEntry> pool);
+  void UpdateView(const control::Simulation& sim, double time);
+  void Arbitrate(control::Simulation& sim);
+  void Switch(control::Simulation& sim, int to, Transition transition, std::string reason,
+              const controllers::Bid* bid);
+  // The name of whatever is on the other side of a contact, and whether it is active to the
+  // character under the active controller.
+  bool ActiveTouch(const control::Simulation& sim, const physics::ContactSide& other, int body,
+                   std::string& name) const;
+
+  SupervisorSpec spec_;
+  std::vector<PoolEntry> pool_;
+  int active_ = 0;
+  double next_arbitration_ = 0;
+  int pending_ = -1;  // a K→D decided after a step, taken before the next
+  std::string pending_reason_;
+  PoseBlend blend_;
+  double blend_start_ = 0;
+  double standing_height_ = 0;  // [m] the character's (anim::StandingPelvisHeight)
+  double last_touch_ = -1e9;    // [s] the last step an active object touched the character
+  std::vector<ControllerSwitch> switches_;
+  // per-step buffers
+  controllers::CharacterView view_;
+  std::vector<double> features_;
+  physics::JointState joints_;
+  physics::KinematicState target_;
+};
+
+}  // namespace tandem::supervisor

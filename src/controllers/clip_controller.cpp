@@ -1,0 +1,200 @@
+#include "tandem/controllers/clip_controller.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tandem/anim/heading.h"
+#include "tandem/anim/loop.h"
+#include "tandem/core/assert.h"
+
+namespace tandem::controllers {
+
+Transform AlignClip(const Transform& clip_pelvis_w, const Transform& character_pelvis_w) {
+  return anim::HeadingFrame(character_pelvis_w) * anim::HeadingFrame(clip_pelvis_w).Inverse();
+}
+
+Result<std::shared_ptr<const ClipLibrary>> ClipLibrary::Create(const anim::BodyModel& body,
+                                                               std::vector<anim::Motion> clips,
+                                                               const Options& options) {
+  if (clips.empty()) return Error{"cannot build the clip library", "clips", "no clips"};
+  auto lib = std::make_shared<ClipLibrary>();
+  lib->body = &body;
+  lib->loop = options.loop;
+  lib->weights = FeatureWeights(body, options.weights);
+  const int dims = body.num_bodies() * kFeaturesPerBody;
+  const int pelvis = body.bodies[0].joint;
+  std::vector<double> features;
+  lib->first_frames.push_back(0);
+  for (std::size_t c = 0; c < clips.size(); ++c) {
+    anim::Motion& clip = clips[c];
+    const std::string where = fmt::format("clip {}", c + 1);
+    if (clip.num_frames < 2) {
+      return Error{"cannot build the clip library", where, "a clip needs two frames or more"};
+    }
+    if (pelvis < 0 || pelvis >= clip.num_joints() ||
+        static_cast<int>(body.joint_to_body.size()) != clip.num_joints()) {
+      return Error{"cannot build the clip library", where,
+                   "the clip is not of the character's skeleton"};
+    }
+    lib->loop_displacements.push_back(options.loop ? anim::MakeLoopable(clip, pelvis)
+                                                   : Transform::Identity());
+    physics::KinematicTrack track;
+    physics::KinematicState state;
+    for (int f = 0; f < clip.num_frames; ++f) {
+      track.Sample(body, clip, f / clip.frame_rate, state);
+      const std::size_t at = features.size();
+      features.resize(at + dims);
+      PoseFeatures(body, state, std::span<double>(features).subspan(at, dims));
+    }
+    lib->first_frames.push_back(lib->first_frames.back() + clip.num_frames);
+  }
+  lib->clips = std::move(clips);
+  auto index = anim::PoseIndex::Build(features, dims, lib->weights);
+  if (!index) return index.error();
+  lib->index.emplace(std::move(*index));
+  return std::shared_ptr<const ClipLibrary>(std::move(lib));
+}
+
+double ClipLibrary::Similarity(std::span<const double> a, std::span<const double> b) const {
+  TANDEM_ASSERT(a.size() == weights.size() && b.size() == weights.size(), "features");
+  double s = 0;
+  for (std::size_t n = 0; n < weights.size(); ++n) s += weights[n] * std::abs(a[n] - b[n]);
+  return s;
+}
+
+void ClipPlayback::Start(const ClipLibrary& library, const Handover& from) {
+  (void)library;  // for the assert
+  TANDEM_ASSERT(from.clip >= 0 && from.clip < static_cast<int>(library.clips.size()),
+                "a clip of the library");
+  from_ = from;
+  track_ = physics::KinematicTrack{};
+}
+
+void ClipPlayback::Sample(const ClipLibrary& library, double time, physics::KinematicState& out) {
+  const Handover at = At(library, time);
+  const double duration = library.duration(from_.clip);
+  track_.Sample(*library.body, library.clips[from_.clip], at.clip_time, out);
+  physics::MoveKinematicState(at.placement, out);
+  if (!library.loop && ClipTime(time) >= duration) physics::StopKinematicState(out);
+}
+
+Handover ClipPlayback::At(const ClipLibrary& library, double time) const {
+  Handover at = from_;
+  at.time = time;
+  const double duration = library.duration(from_.clip);
+  double t = ClipTime(time);
+  if (library.loop && duration > 0) {
+    const int cycles = static_cast<int>(std::floor(t / duration));
+    at.placement =
+        from_.placement *
+        anim::RepeatDisplacement(library.loop_displacements[from_.clip], std::max(cycles, 0));
+    t -= std::max(cycles, 0) * duration;
+  }
+  at.clip_time = std::clamp(t, 0.0, duration);
+  return at;
+}
+
+ClipController::ClipController(std::string name, std::shared_ptr<const ClipLibrary> library,
+                               ClipControllerSpec spec)
+    : name_(std::move(name)), library_(std::move(library)), spec_(std::move(spec)) {
+  TANDEM_ASSERT(library_ && library_->index, "a clip library");
+}
+
+std::optional<Bid> ClipController::CanActivate(const CharacterView& view) const {
+  const anim::PoseIndex::Match m = library_->index->Nearest(view.features);
+  if (m.frame < 0 || !(m.similarity <= spec_.threshold)) return std::nullopt;
+  const auto& first = library_->first_frames;
+  const int clip =
+      static_cast<int>(std::upper_bound(first.begin(), first.end(), m.frame) - first.begin()) - 1;
+  return Bid{.score = m.similarity, .clip = clip, .frame = m.frame - first[clip]};
+}
+
+void ClipController::Activate(const CharacterView& view, const Bid& bid) {
+  const anim::Motion& clip = library_->clips[bid.clip];
+  const double clip_time = bid.frame / clip.frame_rate;
+  physics::KinematicTrack track;
+  physics::KinematicState entry;
+  track.Sample(*library_->body, clip, clip_time, entry);
+  playback_.Start(*library_,
+                  {.clip = bid.clip,
+                   .clip_time = clip_time,
+                   .placement = AlignClip(entry.bodies_w[0], view.state->bodies.bodies_w[0]),
+                   .time = view.time});
+}
+
+void ClipController::Activate(const CharacterView& view, const Handover& from) {
+  Handover h = from;
+  h.time = view.time;
+  playback_.Start(*library_, h);
+}
+
+void ClipController::Target(const CharacterView& view, physics::KinematicState& out) {
+  playback_.Sample(*library_, view.time, out);
+  target_features_.resize(library_->weights.size());
+  PoseFeatures(*library_->body, out, target_features_);
+}
+
+ControllerStatus ClipController::Status(const CharacterView& view) const {
+  const bool ended =
+      !library_->loop && playback_.ClipTime(view.time) >= library_->duration(playback_.clip());
+  return ended ? ControllerStatus::kSucceeded : ControllerStatus::kNominal;
+}
+
+std::optional<Handover> ClipController::Playing(double time) const {
+  return playback_.At(*library_, time);
+}
+
+bool ClipController::GroundIsPassive(int body, const physics::KinematicState& target) const {
+  return anim::LowestPoint(library_->body->bodies[body], target.bodies_w[body]) <=
+         spec_.ground_margin;
+}
+
+bool ClipController::Absorbs(const CharacterView& view) const {
+  if (target_features_.size() != view.features.size()) return false;
+  return library_->Similarity(view.features, target_features_) <= spec_.contact_threshold;
+}
+
+TrackingController::TrackingController(std::string name, std::shared_ptr<const ClipLibrary> library,
+                                       TrackingSpec spec)
+    : name_(std::move(name)), library_(std::move(library)), spec_(std::move(spec)) {
+  TANDEM_ASSERT(library_ != nullptr, "a clip library");
+}
+
+void TrackingController::Activate(const CharacterView& view, const Bid& bid) {
+  const anim::Motion& clip = library_->clips[bid.clip];
+  physics::KinematicTrack track;
+  physics::KinematicState entry;
+  track.Sample(*library_->body, clip, bid.frame / clip.frame_rate, entry);
+  Activate(view,
+           Handover{.clip = bid.clip,
+                    .clip_time = bid.frame / clip.frame_rate,
+                    .placement = AlignClip(entry.bodies_w[0], view.state->bodies.bodies_w[0])});
+}
+
+void TrackingController::Activate(const CharacterView& view, const Handover& from) {
+  Handover h = from;
+  h.time = view.time;
+  playback_.Start(*library_, h);
+  settled_ = false;
+  settled_since_ = view.time;
+}
+
+void TrackingController::Target(const CharacterView& view, physics::KinematicState& out) {
+  playback_.Sample(*library_, view.time, out);
+  const bool close = !view.touched && view.tracking_error <= spec_.settle_error;
+  if (!close) settled_since_ = view.time;
+  settled_ = close && view.time - settled_since_ >= spec_.settle_time;
+}
+
+ControllerStatus TrackingController::Status(const CharacterView& view) const {
+  if (view.fallen) return ControllerStatus::kFailed;
+  return settled_ ? ControllerStatus::kSucceeded : ControllerStatus::kNominal;
+}
+
+std::optional<Handover> TrackingController::Playing(double time) const {
+  return playback_.At(*library_, time);
+}
+
+}  // namespace tandem::controllers

@@ -1,0 +1,252 @@
+#include "tandem/supervisor/supervisor.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tandem/anim/body_model.h"
+#include "tandem/controllers/pose_features.h"
+
+namespace tandem::supervisor {
+
+using controllers::ControllerStatus;
+using controllers::ControlMode;
+
+const char* TransitionName(Transition t) {
+  switch (t) {
+    case Transition::kKinematicToDynamic:
+      return "K->D";
+    case Transition::kDynamicToKinematic:
+      return "D->K";
+    case Transition::kKinematicToKinematic:
+      return "K->K";
+    case Transition::kDynamicToDynamic:
+      break;
+  }
+  return "D->D";
+}
+
+Supervisor::Supervisor(SupervisorSpec spec, std::vector<PoolEntry> pool)
+    : spec_(std::move(spec)), pool_(std::move(pool)) {}
+
+Result<std::unique_ptr<Supervisor>> Supervisor::Create(SupervisorSpec spec,
+                                                       std::vector<PoolEntry> pool,
+                                                       control::Simulation& sim) {
+  const auto fail = [&](std::string why) {
+    return Error{"cannot set up the supervisor",
+                 spec.character >= 0 && spec.character < sim.num_characters()
+                     ? sim.spec().characters[spec.character].name
+                     : "supervisor",
+                 std::move(why)};
+  };
+  if (spec.character < 0 || spec.character >= sim.num_characters()) {
+    return fail("no such character");
+  }
+  if (!sim.kd_params(spec.character)) {
+    return fail("a supervised character needs controller = \"kd\" (its dynamic controllers' KD)");
+  }
+  if (pool.empty()) return fail("the controller pool is empty");
+  if (!(spec.rate > 0 && std::isfinite(spec.rate))) return fail("the rate must be > 0 Hz");
+  if (!(spec.blend_time > 0) || !(spec.kk_blend_time > 0)) {
+    return fail("blend times must be > 0 s");
+  }
+  int start = -1;
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    if (!pool[i].controller) return fail("a controller of the pool is missing");
+    const int f = pool[i].follow_through;
+    if (f >= 0 && (f >= static_cast<int>(pool.size()) || !pool[f].controller ||
+                   pool[f].controller->mode() != ControlMode::kDynamic)) {
+      return fail(fmt::format("{}'s follow-through is not a dynamic controller of the pool",
+                              pool[i].controller->name()));
+    }
+    if (start < 0 && (spec.start.empty() ? pool[i].controller->mode() == ControlMode::kKinematic
+                                         : pool[i].controller->name() == spec.start)) {
+      start = static_cast<int>(i);
+    }
+  }
+  if (start < 0 || pool[start].controller->mode() != ControlMode::kKinematic) {
+    return fail(spec.start.empty()
+                    ? "the pool has no kinematic controller to start with"
+                    : fmt::format("the start controller \"{}\" is not a kinematic controller of "
+                                  "the pool",
+                                  spec.start));
+  }
+  std::unique_ptr<Supervisor> s(new Supervisor(std::move(spec), std::move(pool)));
+  s->active_ = start;
+  s->standing_height_ = anim::StandingPelvisHeight(sim.spec().characters[s->spec_.character].body);
+  // the start controller takes the character where the simulation put it, at its first frame
+  // that matches (the character starts on its own motion, which is usually the start's clip)
+  const int c = s->spec_.character;
+  s->UpdateView(sim, sim.time());
+  controllers::Controller& first = *s->pool_[start].controller;
+  const std::optional<controllers::Bid> bid = first.CanActivate(s->view_);
+  first.Activate(s->view_, bid.value_or(controllers::Bid{}));
+  sim.SetDynamic(c, false);
+  return s;
+}
+
+void Supervisor::UpdateView(const control::Simulation& sim, double time) {
+  const int c = spec_.character;
+  const anim::BodyModel& body = sim.spec().characters[c].body;
+  const physics::CharacterState& state = sim.state(c);
+  sim.world().GetStruckJointState(c, joints_);
+  features_.resize(static_cast<std::size_t>(body.num_bodies()) * controllers::kFeaturesPerBody);
+  controllers::PoseFeatures(body, state.bodies, joints_, features_);
+  const control::CharacterMetrics& m = sim.metrics(c);
+  view_ = controllers::CharacterView{
+      .time = time,
+      .body = &body,
+      .state = &state,
+      .features = features_,
+      .standing_height = standing_height_,
+      .fallen = m.fallen,
+      .tracking_error = m.tracking_error_mean,
+      .touched = time - last_touch_ < 0.1,
+  };
+}
+
+void Supervisor::BeforeStep(control::Simulation& sim) {
+  const int c = spec_.character;
+  const double dt = sim.spec().timestep;
+  const double t_next = sim.time() + dt;
+  UpdateView(sim, t_next);
+  if (pending_ >= 0) {
+    const int to = std::exchange(pending_, -1);
+    Switch(sim, to, Transition::kKinematicToDynamic, std::move(pending_reason_), nullptr);
+  } else if (t_next >= next_arbitration_ - 0.5 * dt) {
+    next_arbitration_ = t_next + 1.0 / spec_.rate;
+    Arbitrate(sim);
+  }
+  controllers::Controller& active = *pool_[active_].controller;
+  active.Target(view_, target_);
+  if (blend_.active(t_next - blend_start_)) {
+    blend_.Apply(*view_.body, t_next - blend_start_, dt, target_);
+  } else {
+    blend_.Stop();
+  }
+  sim.SetExternalTarget(c, target_);
+}
+
+void Supervisor::Arbitrate(control::Simulation& sim) {
+  const controllers::Controller& active = *pool_[active_].controller;
+  const ControllerStatus status = active.Status(view_);
+  if (status == ControllerStatus::kNominal) return;
+  // the active controller is done: the best bid among the others takes over (§2.4)
+  int best = -1;
+  controllers::Bid best_bid;
+  for (int i = 0; i < pool_size(); ++i) {
+    if (i == active_) continue;
+    const std::optional<controllers::Bid> bid = pool_[i].controller->CanActivate(view_);
+    if (bid && bid->score < best_bid.score) {
+      best = i;
+      best_bid = *bid;
+    }
+  }
+  if (best < 0) return;  // nobody can take it: the active one keeps it
+  const bool from_k = active.mode() == ControlMode::kKinematic;
+  const bool to_k = pool_[best].controller->mode() == ControlMode::kKinematic;
+  const Transition t =
+      from_k ? (to_k ? Transition::kKinematicToKinematic : Transition::kKinematicToDynamic)
+             : (to_k ? Transition::kDynamicToKinematic : Transition::kDynamicToDynamic);
+  Switch(sim, best, t,
+         fmt::format("{} {}; {} bids {:.3f}", active.name(),
+                     status == ControllerStatus::kSucceeded ? "succeeded" : "failed",
+                     pool_[best].controller->name(), best_bid.score),
+         &best_bid);
+}
+
+void Supervisor::Switch(control::Simulation& sim, int to, Transition transition, std::string reason,
+                        const controllers::Bid* bid) {
+  const int c = spec_.character;
+  controllers::Controller& from = *pool_[active_].controller;
+  controllers::Controller& next = *pool_[to].controller;
+  const physics::CharacterState& state = sim.state(c);
+  switches_.push_back({.time = sim.time(),
+                       .from = active_,
+                       .to = to,
+                       .transition = transition,
+                       .reason = reason,
+                       .linear_momentum = state.linear_momentum,
+                       .angular_momentum = state.angular_momentum});
+  sim.AddEvent({"controller_switch", sim.time(), sim.spec().characters[c].name,
+                fmt::format("{} {} -> {}: {}", TransitionName(transition), from.name(), next.name(),
+                            reason)});
+  const std::optional<controllers::Handover> playing = from.Playing(view_.time);
+  if (bid) {
+    next.Activate(view_, *bid);
+  } else if (playing) {
+    next.Activate(view_, *playing);
+  } else {
+    next.Activate(view_, controllers::Bid{});
+  }
+  active_ = to;
+  if (next.mode() == ControlMode::kDynamic) {
+    // the state goes on as it is: a kinematic character moved with its target's velocities
+    if (const control::KdParams* kd = next.kd()) sim.SetKdParams(c, *kd);
+    sim.SetDynamic(c, true);
+    blend_.Stop();
+    return;
+  }
+  // into a kinematic motion: blend from where the character is
+  next.Target(view_, target_);
+  blend_.Start(
+      *view_.body, state.bodies, target_,
+      transition == Transition::kKinematicToKinematic ? spec_.kk_blend_time : spec_.blend_time,
+      spec_.blend);
+  blend_start_ = sim.time();
+  sim.SetDynamic(c, false);
+}
+
+bool Supervisor::ActiveTouch(const control::Simulation& sim, const physics::ContactSide& other,
+                             int body, std::string& name) const {
+  const controllers::Controller& active = *pool_[active_].controller;
+  const auto listed = [&](const std::string& n) {
+    const auto p = active.passive();
+    return std::find(spec_.passive.begin(), spec_.passive.end(), n) != spec_.passive.end() ||
+           std::find(p.begin(), p.end(), n) != p.end();
+  };
+  switch (other.kind) {
+    case physics::ContactSide::Kind::kGround:
+      name = "the ground";
+      return !listed("ground") && !active.GroundIsPassive(body, sim.target(spec_.character));
+    case physics::ContactSide::Kind::kObject:
+      name = sim.spec().objects[other.index].name;
+      return !listed(name);
+    case physics::ContactSide::Kind::kCharacter:
+      name = sim.spec().characters[other.index].name;
+      return other.index != spec_.character && !listed(name);
+  }
+  return false;
+}
+
+void Supervisor::AfterStep(control::Simulation& sim) {
+  const int c = spec_.character;
+  const bool kinematic = pool_[active_].controller->mode() == ControlMode::kKinematic;
+  std::string touched;
+  for (const physics::Contact& k : sim.world().Contacts()) {
+    for (const auto& [self, other] : {std::pair{k.a, k.b}, std::pair{k.b, k.a}}) {
+      if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
+      std::string name;
+      // dynamic: every object is active (§2.6), but the ground it stands on is no disturbance
+      const bool active = kinematic ? ActiveTouch(sim, other, self.body, name)
+                                    : other.kind != physics::ContactSide::Kind::kGround &&
+                                          ActiveTouch(sim, other, self.body, name);
+      if (active && touched.empty()) {
+        touched = fmt::format("{} touches {}", sim.spec().characters[c].body.bodies[self.body].name,
+                              name);
+      }
+    }
+  }
+  if (touched.empty()) return;
+  last_touch_ = sim.time();
+  if (!kinematic || pending_ >= 0) return;
+  const int follow = pool_[active_].follow_through;
+  if (follow < 0) return;
+  UpdateView(sim, sim.time());  // the struck state
+  if (pool_[active_].controller->Absorbs(view_)) return;
+  pending_ = follow;
+  pending_reason_ = touched;
+}
+
+}  // namespace tandem::supervisor

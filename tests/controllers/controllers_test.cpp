@@ -1,0 +1,90 @@
+// Eq. 1's features and the clip controller's bid on the project's own walk.
+#include <gtest/gtest.h>
+
+#include "mocap_data.h"
+#include "tandem/control/simulation.h"
+#include "tandem/controllers/clip_controller.h"
+#include "tandem/controllers/pose_features.h"
+#include "tandem/io/bvh.h"
+
+namespace tandem::controllers {
+namespace {
+
+control::CharacterSetup Walker() {
+  auto bvh = io::ReadBvh(testing::SourceDir() / "examples" / "walk_wave.bvh");
+  EXPECT_TRUE(bvh.ok());
+  auto setup = control::PrepareCharacter("walker", bvh->motion);
+  EXPECT_TRUE(setup.ok());
+  return std::move(*setup);
+}
+
+// Global translation and heading are not in Eq. 1: the same pose anywhere, facing anywhere, has
+// the same features.
+TEST(PoseFeaturesTest, LeaveOutWhereTheCharacterStandsAndFaces) {
+  const control::CharacterSetup w = Walker();
+  const physics::KinematicState s = physics::SampleKinematicState(w.body, w.motion, 1.0);
+  physics::KinematicState moved = s;
+  const Transform move{Quat(Eigen::AngleAxisd(2.1, Vec3::UnitZ())), Vec3(3, -4, 0.5)};
+  for (std::size_t b = 0; b < s.bodies_w.size(); ++b) {
+    moved.bodies_w[b] = move * s.bodies_w[b];
+    moved.linear_velocities_w[b] = move.rotation * s.linear_velocities_w[b];
+    moved.angular_velocities_w[b] = move.rotation * s.angular_velocities_w[b];
+  }
+  const int dims = w.body.num_bodies() * kFeaturesPerBody;
+  std::vector<double> a(dims), b(dims);
+  PoseFeatures(w.body, s, a);
+  PoseFeatures(w.body, moved, b);
+  for (int k = 0; k < dims; ++k) EXPECT_NEAR(a[k], b[k], 1e-9) << k;
+  // a different time is a different pose
+  PoseFeatures(w.body, physics::SampleKinematicState(w.body, w.motion, 1.4), b);
+  double diff = 0;
+  for (int k = 0; k < dims; ++k) diff += std::abs(a[k] - b[k]);
+  EXPECT_GT(diff, 0.5);
+}
+
+TEST(PoseFeaturesTest, WeightsFavourTheTrunkAndSumToOne) {
+  const control::CharacterSetup w = Walker();
+  const std::vector<double> weights = FeatureWeights(w.body, DefaultSimilarityWeights());
+  double positions = 0;
+  for (int b = 0; b < w.body.num_bodies(); ++b) {
+    for (int k = 0; k < 3; ++k) positions += weights[b * kFeaturesPerBody + k];
+  }
+  EXPECT_NEAR(positions, 1.0, 1e-12);
+  const auto of = [&](anim::Segment s) {
+    return weights[w.body.segment_to_body[static_cast<int>(s)] * kFeaturesPerBody];
+  };
+  EXPECT_GT(of(anim::Segment::kThorax), 5 * of(anim::Segment::kHandLeft));
+}
+
+// The clip bids for a state of its own with its own frame, and not for a pose it never has.
+TEST(ClipControllerTest, BidsWithTheMatchingFrameUnderItsThreshold) {
+  const control::CharacterSetup w = Walker();
+  auto lib = ClipLibrary::Create(w.body, {w.motion}, {});
+  ASSERT_TRUE(lib.ok()) << lib.error().message();
+  ClipController walk("walk", *lib, {.threshold = 0.2});
+  const int dims = w.body.num_bodies() * kFeaturesPerBody;
+  std::vector<double> features(dims);
+  const int frame = 37;
+  physics::KinematicTrack track;
+  physics::KinematicState s;
+  track.Sample(w.body, w.motion, frame / w.motion.frame_rate, s);
+  physics::CharacterState state;
+  state.bodies = s;
+  PoseFeatures(w.body, s, features);
+  CharacterView view{.time = 0, .body = &w.body, .state = &state, .features = features};
+  const std::optional<Bid> bid = walk.CanActivate(view);
+  ASSERT_TRUE(bid.has_value());
+  EXPECT_EQ(bid->frame, frame);
+  EXPECT_NEAR(bid->score, 0, 1e-9);
+  // lying on its back (the pelvis turned a quarter about its left axis) is no walking frame
+  for (int b = 0; b < 3; ++b) features[b] = b == 0 ? 1.0 : 0.0;
+  EXPECT_FALSE(walk.CanActivate(view).has_value());
+
+  EXPECT_FALSE(ClipLibrary::Create(w.body, {}, {}).ok());
+  anim::Motion one = w.motion;
+  one.num_frames = 1;
+  EXPECT_FALSE(ClipLibrary::Create(w.body, {one}, {}).ok());
+}
+
+}  // namespace
+}  // namespace tandem::controllers

@@ -1,0 +1,238 @@
+// The supervisor's transitions on the project's own walk (examples/walk_wave.bvh): a kinematic
+// walker on a passive floor, a ball that switches it to dynamic control, the momentum across the
+// switch, the blend back to the clip, and determinism.
+#include "tandem/supervisor/supervisor.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "mocap_data.h"
+#include "tandem/controllers/clip_controller.h"
+#include "tandem/controllers/registry.h"
+#include "tandem/io/bvh.h"
+
+namespace tandem::supervisor {
+namespace {
+
+const anim::Motion& Walk() {
+  static const anim::Motion walk = [] {
+    auto bvh = io::ReadBvh(testing::SourceDir() / "examples" / "walk_wave.bvh");
+    EXPECT_TRUE(bvh.ok());
+    return bvh->motion;
+  }();
+  return walk;
+}
+
+struct Scene {
+  control::Simulation sim;
+  const Supervisor* supervisor = nullptr;
+};
+
+// A supervised walker; with `ball_mass` > 0 a ball thrown at its chest at 1.5 s.
+Scene MakeScene(double ball_mass) {
+  auto setup = control::PrepareCharacter("walker", Walk());
+  EXPECT_TRUE(setup.ok());
+  setup->kd.support.alpha = 0.5;
+  control::SimulationSpec spec;
+  spec.characters.push_back(std::move(*setup));
+  if (ball_mass > 0) {
+    spec.objects.push_back(
+        physics::ObjectSpec{.name = "ball",
+                            .size = Vec3(0.11, 0, 0),
+                            .mass = ball_mass,
+                            .pose = Transform{Quat::Identity(), Vec3(5, 5, 0.11)}});
+    spec.aimed_launches.push_back(
+        {.object = 0, .time = 1.5, .character = 0, .from = Vec3(1.5, 0, 0.2), .speed = 6});
+  }
+  auto sim = control::Simulation::Create(std::move(spec));
+  EXPECT_TRUE(sim.ok());
+  controllers::ControllerConfig config{.name = "walk",
+                                       .clips = {sim->spec().characters[0].motion},
+                                       .loop = true,
+                                       .kd = *sim->kd_params(0)};
+  auto entries =
+      controllers::DefaultControllerRegistry().Create(config, sim->spec().characters[0].body);
+  EXPECT_TRUE(entries.ok());
+  auto sup = Supervisor::Create({.character = 0}, std::move(*entries), *sim);
+  EXPECT_TRUE(sup.ok()) << sup.error().message();
+  Scene scene{std::move(*sim)};
+  scene.supervisor = static_cast<const Supervisor*>(&scene.sim.AddHook(std::move(*sup)));
+  return scene;
+}
+
+bool TouchesObject(const control::Simulation& sim) {
+  for (const physics::Contact& k : sim.world().Contacts()) {
+    for (const auto& [self, other] : {std::pair{k.a, k.b}, std::pair{k.b, k.a}}) {
+      if (self.kind == physics::ContactSide::Kind::kCharacter &&
+          other.kind == physics::ContactSide::Kind::kObject) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+TEST(SupervisorTest, APassiveFloorNeverSwitchesAKinematicWalker) {
+  Scene s = MakeScene(0);
+  long dynamic_steps = 0, ground_contacts = 0;
+  while (s.sim.time() < 10.0) {
+    s.sim.Step();
+    dynamic_steps += s.sim.dynamic(0);
+    ground_contacts += s.sim.metrics(0).contacts > 0;
+  }
+  EXPECT_TRUE(s.supervisor->switches().empty());
+  EXPECT_EQ(dynamic_steps, 0);
+  EXPECT_GT(ground_contacts, 5000);  // it did walk on the floor: the floor is passive to it
+  EXPECT_EQ(s.supervisor->active().name(), "walk");
+  // looped with its travel carried over: it has walked on, not back to the start
+  EXPECT_GT(s.sim.state(0).com.head<2>().norm(), 5.0);
+}
+
+// The ball's first touch switches the walker at the next step, and the momentum it carries into
+// physics is what it had plus what the touch (and gravity, and the ground) gave it.
+TEST(SupervisorTest, AnActiveTouchSwitchesWithinOneStepAndKeepsMomentum) {
+  Scene s = MakeScene(1.0);
+  const double dt = s.sim.spec().timestep;
+  const double mass = s.sim.spec().characters[0].body.total_mass;
+  Vec3 p0 = Vec3::Zero(), l0 = Vec3::Zero();
+  while (s.sim.time() < 3.0 && !TouchesObject(s.sim)) {
+    p0 = s.sim.state(0).linear_momentum;
+    l0 = s.sim.state(0).angular_momentum;
+    s.sim.Step();
+  }
+  ASSERT_TRUE(TouchesObject(s.sim)) << "the ball never arrived";
+  ASSERT_FALSE(s.sim.dynamic(0));
+  const double touch = s.sim.time();
+  // external impulse over the touching step and the next (the first dynamic one): contacts,
+  // gravity, and the KD servos' residual support
+  Vec3 impulse = Vec3::Zero(), angular_impulse = Vec3::Zero(), ball = Vec3::Zero();
+  const auto add_step = [&] {
+    const Vec3 com = s.sim.state(0).com;
+    for (const physics::Contact& k : s.sim.world().Contacts()) {
+      for (const auto& [self, sign] : {std::pair{k.a, -1.0}, std::pair{k.b, 1.0}}) {
+        if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != 0) continue;
+        impulse += sign * k.force_w * dt;
+        const physics::ContactSide& other = sign > 0 ? k.a : k.b;
+        if (other.kind == physics::ContactSide::Kind::kObject) ball += sign * k.force_w * dt;
+        angular_impulse += (k.position_w - com).cross(sign * k.force_w) * dt;
+      }
+    }
+    impulse += mass * s.sim.spec().gravity * dt + s.sim.metrics(0).residual_force * dt;
+    angular_impulse += s.sim.metrics(0).residual_torque * dt;
+  };
+  add_step();
+  s.sim.Step();
+  add_step();
+  ASSERT_EQ(s.supervisor->switches().size(), 1u);
+  const ControllerSwitch& w = s.supervisor->switches()[0];
+  EXPECT_EQ(w.transition, Transition::kKinematicToDynamic);
+  EXPECT_NEAR(w.time, touch, 0.5 * dt);  // decided at the touching step
+  EXPECT_TRUE(s.sim.dynamic(0));         // the very next step was physics
+  EXPECT_EQ(s.supervisor->active().name(), "walk.tracking");
+  const Vec3 p2 = s.sim.state(0).linear_momentum, l2 = s.sim.state(0).angular_momentum;
+  EXPECT_LT((p2 - (p0 + impulse)).norm(), 0.01 * p0.norm())
+      << "p0 " << p0.transpose() << " impulse " << impulse.transpose() << " p2 " << p2.transpose();
+  EXPECT_LT((l2 - (l0 + angular_impulse)).norm(), 0.01 * std::max(l0.norm(), 1.0))
+      << "l0 " << l0.transpose() << " l2 " << l2.transpose();
+  // and the touch did reach the character: the ball's impulse is in it
+  EXPECT_GT(ball.norm(), 0.05);
+}
+
+// A light touch is followed through, the character settles on the clip and is handed back to it
+// with a blend that moves no body faster than the two motions it joins (plus 1 cm a frame).
+TEST(SupervisorTest, TheWalkerReturnsToItsClipWithoutAPop) {
+  Scene s = MakeScene(0.01);
+  const anim::BodyModel& body = s.sim.spec().characters[0].body;
+  const int n = body.num_bodies();
+  const double frame = 1.0 / 30;
+  std::vector<std::vector<Vec3>> frames;  // body positions at 30 Hz
+  std::vector<double> times;
+  double next = 0;
+  while (s.sim.time() < 5.0) {
+    s.sim.Step();
+    if (s.sim.time() + 1e-9 >= next) {
+      std::vector<Vec3> f;
+      for (int b = 0; b < n; ++b) f.push_back(s.sim.state(0).bodies.bodies_w[b].translation);
+      frames.push_back(std::move(f));
+      times.push_back(s.sim.time());
+      next += frame;
+    }
+  }
+  const auto& switches = s.supervisor->switches();
+  ASSERT_GE(switches.size(), 2u);
+  EXPECT_EQ(switches[0].transition, Transition::kKinematicToDynamic);
+  EXPECT_EQ(switches[1].transition, Transition::kDynamicToKinematic);
+  EXPECT_EQ(s.supervisor->active().name(), "walk");
+  const double start = switches[1].time, end = start + s.supervisor->spec().blend_time;
+  // the clip's own speed per frame over the window, and the dynamic character's before it
+  const auto& clip = static_cast<const controllers::ClipController&>(s.supervisor->active());
+  const controllers::ClipLibrary& lib = clip.library();
+  physics::KinematicTrack track;
+  physics::KinematicState a, b;
+  std::vector<double> fastest(n, 0.0);
+  for (double t = start; t < end; t += frame) {
+    const controllers::Handover h0 = *clip.Playing(t), h1 = *clip.Playing(t + frame);
+    track.Sample(body, lib.clips[h0.clip], h0.clip_time, a);
+    track.Sample(body, lib.clips[h1.clip], h1.clip_time, b);
+    for (int k = 0; k < n; ++k) {
+      fastest[k] = std::max(fastest[k], (h1.placement.Apply(b.bodies_w[k].translation) -
+                                         h0.placement.Apply(a.bodies_w[k].translation))
+                                            .norm());
+    }
+  }
+  for (std::size_t f = 1; f < frames.size(); ++f) {
+    if (times[f] < start - 0.5 || times[f] >= start) continue;
+    for (int k = 0; k < n; ++k) {
+      fastest[k] = std::max(fastest[k], (frames[f][k] - frames[f - 1][k]).norm());
+    }
+  }
+  int checked = 0;
+  for (std::size_t f = 1; f < frames.size(); ++f) {
+    if (times[f - 1] < start || times[f] > end) continue;
+    ++checked;
+    for (int k = 0; k < n; ++k) {
+      EXPECT_LE((frames[f][k] - frames[f - 1][k]).norm(), fastest[k] + 0.01)
+          << body.bodies[k].name << " at " << times[f] << " s";
+    }
+  }
+  EXPECT_GE(checked, 10);
+}
+
+TEST(SupervisorTest, RerunsAreIdentical) {
+  const auto run = [] {
+    Scene s = MakeScene(1.0);
+    while (s.sim.time() < 2.5) s.sim.Step();
+    return s.sim.state(0).bodies.bodies_w;
+  };
+  const auto a = run(), b = run();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].translation, b[k].translation);
+    EXPECT_EQ(a[k].rotation.coeffs(), b[k].rotation.coeffs());
+  }
+}
+
+TEST(SupervisorTest, RefusesABadPool) {
+  auto setup = control::PrepareCharacter("walker", Walk());
+  ASSERT_TRUE(setup.ok());
+  setup->controller = control::ControllerKind::kKinematic;
+  control::SimulationSpec spec;
+  spec.characters.push_back(std::move(*setup));
+  auto sim = control::Simulation::Create(std::move(spec));
+  ASSERT_TRUE(sim.ok());
+  auto none = Supervisor::Create({.character = 0}, {}, *sim);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().why.find("controller = \"kd\""), std::string::npos) << none.error().why;
+  EXPECT_FALSE(Supervisor::Create({.character = 3}, {}, *sim).ok());
+
+  controllers::ControllerConfig config{.name = "walk", .type = "cartwheel", .where = "x.toml:3"};
+  auto unknown =
+      controllers::DefaultControllerRegistry().Create(config, sim->spec().characters[0].body);
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.error().where, "x.toml:3");
+  EXPECT_NE(unknown.error().why.find("known: clip"), std::string::npos) << unknown.error().why;
+}
+
+}  // namespace
+}  // namespace tandem::supervisor
