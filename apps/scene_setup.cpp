@@ -331,7 +331,9 @@ Result<SupervisorSetup> BuildSupervisor(const io::SceneCharacter& c,
     for (const auto& [segment, weight] : d.weights) {
       config.weights.segment[static_cast<int>(*anim::SegmentFromName(segment))] = weight;
     }
-    if (d.clips.empty()) {
+    if (d.type != "clip") {
+      // no clips to load
+    } else if (d.clips.empty()) {
       config.clips.push_back(setup.motion);
     } else {
       for (const std::filesystem::path& file : d.clips) {

@@ -154,6 +154,7 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   sim.touching_.resize(n);
   sim.touched_.resize(n);
   sim.fallen_.assign(n, false);
+  sim.falls_by_target_.assign(n, true);
   sim.aimed_done_.assign(sim.spec_.aimed_launches.size(), false);
   // the world's grips are the characters' in order (see the WorldSpec above)
   for (int c = 0, g = 0; c < n; ++c) {
@@ -480,13 +481,14 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   // down while the target is up: the pelvis low, or the trunk or head on the ground where the
   // target's is not near it
   const double standing = standing_heights_[c];
-  const bool target_up = m.target_root_height >= 0.6 * standing;
+  const bool target_up = !falls_by_target_[c] || m.target_root_height >= 0.6 * standing;
   bool trunk_on_ground = false;
   for (int i = 0; i < kNumTrunkParts; ++i) {
     const int b = body.segment_to_body[static_cast<int>(kTrunkParts[i])];
     trunk_on_ground = trunk_on_ground ||
                       (b >= 0 && trunk_down[i] &&
-                       anim::LowestPoint(body.bodies[b], target.bodies_w[b]) > kTrunkClearance);
+                       (!falls_by_target_[c] ||
+                        anim::LowestPoint(body.bodies[b], target.bodies_w[b]) > kTrunkClearance));
   }
   m.fallen = target_up && (m.root_height < 0.5 * standing || trunk_on_ground);
   if (m.fallen && !fallen_[c]) {

@@ -23,7 +23,7 @@ Result<std::shared_ptr<const ClipLibrary>> ClipLibrary::Create(const anim::BodyM
   lib->body = &body;
   lib->loop = options.loop;
   lib->weights = FeatureWeights(body, options.weights);
-  const int dims = body.num_bodies() * kFeaturesPerBody;
+  const int dims = FeatureSize(body);
   const int pelvis = body.bodies[0].joint;
   std::vector<double> features;
   lib->first_frames.push_back(0);
@@ -189,7 +189,8 @@ void TrackingController::Target(const CharacterView& view, physics::KinematicSta
 }
 
 ControllerStatus TrackingController::Status(const CharacterView& view) const {
-  if (view.fallen) return ControllerStatus::kFailed;
+  // falling or down: the clip cannot be followed, a protective controller may take over
+  if (view.fallen || view.balance.falling) return ControllerStatus::kFailed;
   return settled_ ? ControllerStatus::kSucceeded : ControllerStatus::kNominal;
 }
 

@@ -14,11 +14,12 @@ void Put(std::span<double> out, int at, const Vec3& v) {
 // The positions of every body and the pelvis's velocity; the caller adds the joints' velocities.
 void Positions(const anim::BodyModel& body, const physics::KinematicState& state,
                std::span<double> out) {
-  TANDEM_ASSERT(static_cast<int>(out.size()) == body.num_bodies() * kFeaturesPerBody &&
+  TANDEM_ASSERT(static_cast<int>(out.size()) == FeatureSize(body) &&
                     state.bodies_w.size() == body.bodies.size(),
                 "features of the body model's bodies");
   const Quat& pelvis = state.bodies_w[0].rotation;
   Put(out, 0, pelvis.conjugate() * Vec3::UnitZ());
+  out[out.size() - 1] = state.bodies_w[0].translation.z();
   for (int b = 1; b < body.num_bodies(); ++b) {
     const anim::Body& bb = body.bodies[b];
     const Quat local = state.bodies_w[bb.parent].rotation.conjugate() * state.bodies_w[b].rotation;
@@ -55,7 +56,7 @@ SimilarityWeights DefaultSimilarityWeights() {
 
 std::vector<double> FeatureWeights(const anim::BodyModel& body, const SimilarityWeights& weights) {
   const int n = body.num_bodies();
-  std::vector<double> out(static_cast<std::size_t>(n) * kFeaturesPerBody, 0.0);
+  std::vector<double> out(FeatureSize(body), 0.0);
   double sum = 0;
   for (const anim::Body& b : body.bodies) sum += 3 * weights.segment[static_cast<int>(b.segment)];
   if (!(sum > 0)) return out;
@@ -66,6 +67,7 @@ std::vector<double> FeatureWeights(const anim::BodyModel& body, const Similarity
       out[b * kFeaturesPerBody + 3 + k] = w * weights.velocity_weight;
     }
   }
+  out.back() = weights.height_weight;
   return out;
 }
 

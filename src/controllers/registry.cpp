@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "tandem/controllers/clip_controller.h"
+#include "tandem/controllers/protective.h"
 
 namespace tandem::controllers {
 
@@ -58,11 +59,22 @@ Result<std::vector<PoolEntry>> CreateClip(const ControllerConfig& config,
   return out;
 }
 
+Result<std::vector<PoolEntry>> CreateProtective(const ControllerConfig& config,
+                                                const anim::BodyModel& body) {
+  std::vector<PoolEntry> out;
+  out.push_back(
+      {std::make_unique<ProtectiveController>(
+           config.name, body, ProtectiveSpec{.kd = config.kd, .rest_time = config.settle_time}),
+       -1});
+  return out;
+}
+
 }  // namespace
 
 ControllerRegistry DefaultControllerRegistry() {
   ControllerRegistry registry;
   registry.Add("clip", CreateClip);
+  registry.Add("protective", CreateProtective);
   return registry;
 }
 

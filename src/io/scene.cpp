@@ -51,7 +51,7 @@ constexpr std::string_view kControllerDefKeys[] = {"name",
                                                    "passive",
                                                    "settle_time",
                                                    "settle_error"};
-constexpr std::string_view kControllerTypes[] = {"clip"};
+constexpr std::string_view kControllerTypes[] = {"clip", "protective"};
 constexpr std::string_view kGripKeys[] = {"segment", "target", "start", "end"};
 constexpr std::string_view kLsKeys[] = {"actions",
                                         "action",

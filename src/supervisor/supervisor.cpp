@@ -91,7 +91,7 @@ void Supervisor::UpdateView(const control::Simulation& sim, double time) {
   const anim::BodyModel& body = sim.spec().characters[c].body;
   const physics::CharacterState& state = sim.state(c);
   sim.world().GetStruckJointState(c, joints_);
-  features_.resize(static_cast<std::size_t>(body.num_bodies()) * controllers::kFeaturesPerBody);
+  features_.resize(controllers::FeatureSize(body));
   controllers::PoseFeatures(body, state.bodies, joints_, features_);
   const control::CharacterMetrics& m = sim.metrics(c);
   view_ = controllers::CharacterView{
@@ -102,6 +102,8 @@ void Supervisor::UpdateView(const control::Simulation& sim, double time) {
       .standing_height = standing_height_,
       .fallen = m.fallen,
       .tracking_error = m.tracking_error_mean,
+      .balance = controllers::AssessBalance(body, state, standing_height_),
+      .dynamic = sim.dynamic(c),
       .touched = time - last_touch_ < 0.1,
   };
 }
@@ -181,6 +183,8 @@ void Supervisor::Switch(control::Simulation& sim, int to, Transition transition,
     next.Activate(view_, controllers::Bid{});
   }
   active_ = to;
+  // a controller that plays no motion (a protective one) has no target to judge a fall against
+  sim.SetFallsByTarget(c, next.Playing(view_.time).has_value());
   if (next.mode() == ControlMode::kDynamic) {
     // the state goes on as it is: a kinematic character moved with its target's velocities
     if (const control::KdParams* kd = next.kd()) sim.SetKdParams(c, *kd);

@@ -462,6 +462,54 @@ TEST_F(CliTest, BumpSwitchesToPhysicsAtTheTouchAndBack) {
   EXPECT_GT(tracking_frames, 60);  // 1.2 s at 60 Hz
 }
 
+// examples/trip.toml: the walker steps on the ball, goes dynamic, falls with its hands out
+// before its head reaches the ground, lies still, gets up by a CMU 140 get-up capture and walks
+// on.
+TEST_F(CliTest, TripFallsOnItsHandsGetsUpAndWalksOn) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "trip.toml";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream events(dir_ / "events.jsonl");
+  std::vector<std::string> transitions;
+  double hands = -1, head = -1, fall = -1;
+  for (std::string line; std::getline(events, line);) {
+    const auto e = nlohmann::json::parse(line);
+    const std::string detail = e["detail"];
+    const double t = e["time_s"];
+    if (e["kind"] == "controller_switch") transitions.push_back(detail.substr(0, detail.find(':')));
+    if (e["kind"] == "fall" && fall < 0) fall = t;
+    if (e["kind"] != "contact_begin" || !detail.ends_with("touches ground")) continue;
+    if (hands < 0 && (detail.starts_with("hand_") || detail.starts_with("forearm_"))) hands = t;
+    if (head < 0 && detail.starts_with("head ")) head = t;
+  }
+  const std::vector<std::string> expected = {"K->D walk -> walk.tracking",
+                                             "D->D walk.tracking -> protect",
+                                             "D->K protect -> getup", "K->K getup -> walk"};
+  EXPECT_EQ(transitions, expected);
+  EXPECT_GT(fall, 0);
+  ASSERT_GT(hands, 0);
+  EXPECT_TRUE(head < 0 || hands < head) << "hands " << hands << " s, head " << head << " s";
+  std::ifstream f(dir_ / "summary.json");
+  const auto summary = nlohmann::json::parse(f);
+  EXPECT_TRUE(summary["characters"][0]["fell"].get<bool>());
+  // up and walking at the end: the pelvis at walking height, the last frame under walk
+  std::ifstream csv(dir_ / "metrics.csv");
+  std::string header, line, first, last;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  while (std::getline(csv, line)) last = line;
+  EXPECT_NE(last.find(",walk,0"), std::string::npos) << last;
+  // the pelvis back at 90 % of its height at the start (measured 0.93 m against 0.91 m)
+  const auto column = [&](const std::string& row, const std::string& name) {
+    std::stringstream h(header), v(row);
+    for (std::string key, value; std::getline(h, key, ',') && std::getline(v, value, ',');) {
+      if (key == name) return std::stod(value);
+    }
+    return -1.0;
+  };
+  EXPECT_GE(column(last, "walker.root_height_m"), 0.9 * column(first, "walker.root_height_m"));
+}
+
 // What `tandem run` says of how a capture was prepared and held (docs/cli.md): the CMU Daz
 // release's pasted rest pose skipped, its sloped floor levelled, the motion's end before the
 // scene's, per-foot contact in metrics.csv, the residual support in the summary.

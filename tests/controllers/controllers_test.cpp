@@ -19,22 +19,23 @@ control::CharacterSetup Walker() {
 }
 
 // Global translation and heading are not in Eq. 1: the same pose anywhere, facing anywhere, has
-// the same features.
+// the same features, but for its height above the floor.
 TEST(PoseFeaturesTest, LeaveOutWhereTheCharacterStandsAndFaces) {
   const control::CharacterSetup w = Walker();
   const physics::KinematicState s = physics::SampleKinematicState(w.body, w.motion, 1.0);
   physics::KinematicState moved = s;
-  const Transform move{Quat(Eigen::AngleAxisd(2.1, Vec3::UnitZ())), Vec3(3, -4, 0.5)};
+  const Transform move{Quat(Eigen::AngleAxisd(2.1, Vec3::UnitZ())), Vec3(3, -4, 0.5)};  // 0.5 up
   for (std::size_t b = 0; b < s.bodies_w.size(); ++b) {
     moved.bodies_w[b] = move * s.bodies_w[b];
     moved.linear_velocities_w[b] = move.rotation * s.linear_velocities_w[b];
     moved.angular_velocities_w[b] = move.rotation * s.angular_velocities_w[b];
   }
-  const int dims = w.body.num_bodies() * kFeaturesPerBody;
+  const int dims = FeatureSize(w.body);
   std::vector<double> a(dims), b(dims);
   PoseFeatures(w.body, s, a);
   PoseFeatures(w.body, moved, b);
-  for (int k = 0; k < dims; ++k) EXPECT_NEAR(a[k], b[k], 1e-9) << k;
+  for (int k = 0; k + 1 < dims; ++k) EXPECT_NEAR(a[k], b[k], 1e-9) << k;
+  EXPECT_NEAR(b[dims - 1], a[dims - 1] + 0.5, 1e-9);  // the height above the floor is kept
   // a different time is a different pose
   PoseFeatures(w.body, physics::SampleKinematicState(w.body, w.motion, 1.4), b);
   double diff = 0;
@@ -62,7 +63,7 @@ TEST(ClipControllerTest, BidsWithTheMatchingFrameUnderItsThreshold) {
   auto lib = ClipLibrary::Create(w.body, {w.motion}, {});
   ASSERT_TRUE(lib.ok()) << lib.error().message();
   ClipController walk("walk", *lib, {.threshold = 0.2});
-  const int dims = w.body.num_bodies() * kFeaturesPerBody;
+  const int dims = FeatureSize(w.body);
   std::vector<double> features(dims);
   const int frame = 37;
   physics::KinematicTrack track;
@@ -77,7 +78,14 @@ TEST(ClipControllerTest, BidsWithTheMatchingFrameUnderItsThreshold) {
   EXPECT_EQ(bid->frame, frame);
   EXPECT_NEAR(bid->score, 0, 1e-9);
   // lying on its back (the pelvis turned a quarter about its left axis) is no walking frame
-  for (int b = 0; b < 3; ++b) features[b] = b == 0 ? 1.0 : 0.0;
+  std::vector<double> lying = features;
+  for (int b = 0; b < 3; ++b) lying[b] = b == 0 ? 1.0 : 0.0;
+  view.features = lying;
+  EXPECT_FALSE(walk.CanActivate(view).has_value());
+  // nor is sitting, 45 cm lower, with the joints of a stride
+  std::vector<double> sitting = features;
+  sitting.back() -= 0.45;
+  view.features = sitting;
   EXPECT_FALSE(walk.CanActivate(view).has_value());
 
   EXPECT_FALSE(ClipLibrary::Create(w.body, {}, {}).ok());

@@ -701,7 +701,7 @@ std::vector<Case> Cases() {
        "character[0].supervisor.rate must be > 0"},
       {"ControllerUnknownType",
        Replace(kSupervised.substr(1), "name = \"getup\"", "name = \"getup\"\ntype = \"cartwheel\""),
-       17, 8, "character[0].controllers[1].type must be one of clip, got 'cartwheel'"},
+       17, 8, "character[0].controllers[1].type must be one of clip, protective, got 'cartwheel'"},
       {"ControllerNameTwice", Replace(kSupervised.substr(1), "name = \"getup\"", "name = \"walk\""),
        16, 8, "character[0].controllers[1].name 'walk' is already the name of"},
       {"ControllerWeightUnknownSegment",

@@ -231,7 +231,7 @@ TEST(SupervisorTest, RefusesABadPool) {
       controllers::DefaultControllerRegistry().Create(config, sim->spec().characters[0].body);
   ASSERT_FALSE(unknown.ok());
   EXPECT_EQ(unknown.error().where, "x.toml:3");
-  EXPECT_NE(unknown.error().why.find("known: clip"), std::string::npos) << unknown.error().why;
+  EXPECT_NE(unknown.error().why.find("known: clip, protective"), std::string::npos) << unknown.error().why;
 }
 
 }  // namespace

@@ -200,6 +200,11 @@ class Simulation {
   void SetDynamic(int character, bool dynamic);
   bool dynamic(int character) const { return !world_.kinematic(character); }
 
+  // Whether a character is down only while its target is up (the default: a capture that lies
+  // down is not a fall), or whenever it is down (false: its target is no motion to compare with,
+  // as under a supervisor's protective controller, whose target is the falling body's own pose).
+  void SetFallsByTarget(int character, bool by_target) { falls_by_target_[character] = by_target; }
+
   // An event of a hook, logged with the simulation's own (TakeEvents).
   void AddEvent(SimulationEvent event) { events_.push_back(std::move(event)); }
 
@@ -276,6 +281,7 @@ class Simulation {
   std::vector<std::vector<double>> last_touch_;
   std::vector<std::vector<double>> last_support_;  // the same, of touching a support
   std::vector<bool> fallen_;
+  std::vector<bool> falls_by_target_;  // (ncharacters) SetFallsByTarget
   std::vector<bool> aimed_done_;
   std::vector<int> first_grip_;  // (ncharacters) the world's index of each character's first grip
   std::vector<SimulationEvent> events_;

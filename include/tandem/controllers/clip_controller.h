@@ -12,8 +12,9 @@
 //
 // Its TrackingController follows through: from the switch on, the KD controller follows the same
 // clip from the same time and placement, so an impact adjusts the motion instead of stopping it.
-// It fails when the character falls and succeeds once the character has followed the clip closely
-// for a while untouched; then a kinematic controller may take it back.
+// It fails when the character is falling (controllers/balance.h) or down, and succeeds once the
+// character has followed the clip closely for a while untouched; then a kinematic controller may
+// take it back.
 //
 // Usage:
 //   auto clips = ClipLibrary::Create(body, {walk}, options);        // Result<shared_ptr<...>>
@@ -86,7 +87,7 @@ struct ClipControllerSpec {
   // character kinematic (0: every touch by an active object switches; large: never)
   double contact_threshold = 0;
   // [m] the ground is passive to a body whose geometry the clip has within this of its floor
-  double ground_margin = 0.05;
+  double ground_margin = 0.1;
   std::vector<std::string> passive;  // objects and characters passive while it plays
 };
 

@@ -19,6 +19,7 @@
 
 #include "tandem/anim/body_model.h"
 #include "tandem/control/kd_controller.h"
+#include "tandem/controllers/balance.h"
 #include "tandem/core/math.h"
 #include "tandem/physics/world.h"
 
@@ -41,6 +42,8 @@ struct CharacterView {
   double standing_height = 0;  // [m] the character's standing pelvis height
   bool fallen = false;         // control::CharacterMetrics::fallen
   double tracking_error = 0;   // [m] mean body error to the last step's target
+  Balance balance;             // falling, at rest (controllers/balance.h)
+  bool dynamic = false;        // under physics now (a kinematic character does not fall)
   bool touched = false;        // an active object touched it in the last step
 };
 

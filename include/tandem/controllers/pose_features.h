@@ -6,7 +6,13 @@
 // is its tilt and nothing of its heading; every other body: the rotation vector of its rotation
 // from the body model's reference, relative to its parent), then velocities (the pelvis: its
 // angular velocity in its own frame; every other body: its angular velocity relative to its
-// parent, in its frame). Bodies in the body model's order: features of (nbodies * 6).
+// parent, in its frame). Bodies in the body model's order, then one more value: the pelvis's
+// height above the floor (FeatureSize).
+//
+// Departure: of global translation the height is kept. The paper leaves global translation out so
+// a clip matches anywhere; but a character sitting with its legs folded and one crouching in a
+// stride can have alike joints and tilt, and only the height tells a get-up from a walk. Clips and
+// characters stand on the same floor (z = 0), so the height means the same for both.
 //
 // The weights w_n, w_m of Eq. 1 are per body: the trunk and hips over the wrists (the paper's
 // example), scaled per clip by the scene file. They are normalized so that the position weights
@@ -25,17 +31,23 @@ namespace tandem::controllers {
 
 inline constexpr int kFeaturesPerBody = 6;
 
+// (nbodies * 6 + 1): the bodies' features, then the pelvis's height above the floor [m].
+inline int FeatureSize(const anim::BodyModel& body) {
+  return body.num_bodies() * kFeaturesPerBody + 1;
+}
+
 struct SimilarityWeights {
   // per segment, the weight of its position; its velocity's is velocity_weight times that
   std::array<double, anim::kNumSegments> segment{};
   double velocity_weight = 0.1;  // [s] 1 rad/s of velocity counts as 0.1 rad of position
+  double height_weight = 1.0;    // [rad/m] after normalization: 10 cm of height count as 0.1 rad
 };
 
 // The default weights: the pelvis's tilt 5; abdomen, thorax, thighs 1; shanks 0.6; upper arms
 // 0.5; head, forearms 0.3; feet 0.2; hands 0.1.
 SimilarityWeights DefaultSimilarityWeights();
 
-// (nbodies * 6) per-dimension weights of `body`'s features, normalized (see above).
+// (FeatureSize) per-dimension weights of `body`'s features, normalized (see above).
 std::vector<double> FeatureWeights(const anim::BodyModel& body, const SimilarityWeights& weights);
 
 // Eq. 1's features of a state given as body frames and velocities (a sampled clip, a target).

@@ -1,7 +1,8 @@
 // Controllers created by type name, as a scene file names them (§2.1: any controller that answers
 // the supervisor's queries may join a pool). A type's factory turns one controller definition
 // into the pool entries it brings: "clip" brings a kinematic clip controller and the dynamic
-// tracking controller that follows through for it (named "<name>.tracking").
+// tracking controller that follows through for it (named "<name>.tracking"); "protective" the
+// protective fall controller (controllers/protective.h).
 //
 // Usage:
 //   const ControllerRegistry registry = DefaultControllerRegistry();
@@ -35,7 +36,7 @@ struct ControllerConfig {
   std::vector<std::string> passive;
   // its tracking controller
   control::KdParams kd;
-  double settle_time = 1.0;    // [s]
+  double settle_time = 1.0;    // [s] protective: how long it lies at rest before it succeeds
   double settle_error = 0.05;  // [m]
 };
 
@@ -56,7 +57,7 @@ class ControllerRegistry {
   std::map<std::string, ControllerFactory> factories_;
 };
 
-// The registry with every controller type Tandem has: "clip".
+// The registry with every controller type Tandem has: "clip", "protective".
 ControllerRegistry DefaultControllerRegistry();
 
 }  // namespace tandem::controllers
