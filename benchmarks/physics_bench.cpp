@@ -762,7 +762,8 @@ void BM_ParallelPipeline(benchmark::State& state) {
 void FillCounters(benchmark::State& state) {
   for (const char* name :
        {"characters", "contacts", "nv", "mjdata_MB", "height_m", "tracking_err_m", "fallen",
-        "contacts_us", "sample_us", "set_target_us", "kd_apply_us", "world_step_us", "joints"}) {
+        "contacts_us", "sample_us", "set_target_us", "kd_apply_us", "world_step_us", "joints",
+        "feet_down"}) {
     if (state.counters.find(name) == state.counters.end()) state.counters[name] = 0;
   }
 }
