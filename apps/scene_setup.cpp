@@ -326,7 +326,8 @@ Result<SupervisorSetup> BuildSupervisor(const io::SceneCharacter& c,
                                          .passive = d.passive,
                                          .kd = setup.kd,
                                          .settle_time = d.settle_time,
-                                         .settle_error = d.settle_error};
+                                         .settle_error = d.settle_error,
+                                         .reach = d.reach};
     config.weights.velocity_weight = d.velocity_weight;
     for (const auto& [segment, weight] : d.weights) {
       config.weights.segment[static_cast<int>(*anim::SegmentFromName(segment))] = weight;

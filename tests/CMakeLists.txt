@@ -111,3 +111,10 @@ endif()
 tandem_add_test(supervisor_test
   SOURCES controllers/controllers_test.cpp supervisor/supervisor_test.cpp
   LIBS tandem::supervisor tandem::controllers tandem::io)
+
+# Issue 16's trip statistics on a few randomized variants of examples/trip.toml (the full 20 are
+# `python3 tools/trip_variants.py build/release/apps/tandem`, figures in docs/supervisor.md).
+add_test(NAME trip_variants
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/trip_variants.py $<TARGET_FILE:tandem>
+                 --variants 3 --require 0.9 --out ${CMAKE_BINARY_DIR}/test-artifacts/trips)
+set_tests_properties(trip_variants PROPERTIES TIMEOUT 600)

@@ -103,6 +103,8 @@ ClipController::ClipController(std::string name, std::shared_ptr<const ClipLibra
 }
 
 std::optional<Bid> ClipController::CanActivate(const CharacterView& view) const {
+  // a clip on its floor cannot catch a simulated character that is falling
+  if (view.dynamic && view.balance.falling) return std::nullopt;
   const anim::PoseIndex::Match m = library_->index->Nearest(view.features);
   if (m.frame < 0 || !(m.similarity <= spec_.threshold)) return std::nullopt;
   const auto& first = library_->first_frames;
@@ -146,9 +148,11 @@ std::optional<Handover> ClipController::Playing(double time) const {
   return playback_.At(*library_, time);
 }
 
-bool ClipController::GroundIsPassive(int body, const physics::KinematicState& target) const {
-  return anim::LowestPoint(library_->body->bodies[body], target.bodies_w[body]) <=
-         spec_.ground_margin;
+bool ClipController::GroundIsPassive(int, const physics::KinematicState&) const {
+  // a kinematic body touches the floor only where its clip puts it: the clip's own floor
+  // contact (feet in a stride, hands and knees in a get-up), however retargeting or the model's
+  // hinges moved the played body from the clip's
+  return true;
 }
 
 bool ClipController::Absorbs(const CharacterView& view) const {

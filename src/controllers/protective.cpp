@@ -56,6 +56,7 @@ void ProtectiveController::Target(const CharacterView& view, physics::KinematicS
   } arms[] = {{Segment::kUpperArmLeft, Segment::kForearmLeft, Segment::kHandLeft, 1.0},
               {Segment::kUpperArmRight, Segment::kForearmRight, Segment::kHandRight, -1.0}};
   for (const auto& arm : arms) {
+    if (!spec_.reach) break;
     const int upper = at(arm.upper);
     if (upper < 0) continue;
     const Vec3 shoulder = now.bodies_w[upper].translation;
@@ -78,7 +79,7 @@ void ProtectiveController::Target(const CharacterView& view, physics::KinematicS
   // the head on the trunk's line, turned forward (chin in) about the trunk's side axis
   const int head = at(Segment::kHead);
   const int parent = head >= 0 ? body.bodies[head].parent : -1;
-  if (head >= 0 && parent >= 0) {
+  if (spec_.reach && head >= 0 && parent >= 0) {
     const Quat neutral = out.bodies_w[parent].rotation * body.bodies[head].rotation_in_parent;
     const Vec3 trunk_up = out.bodies_w[parent].rotation * AxisOf(body.bodies[parent]);
     const Vec3 forward = trunk_up.cross(side).norm() > 1e-6

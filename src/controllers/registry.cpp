@@ -64,7 +64,7 @@ Result<std::vector<PoolEntry>> CreateProtective(const ControllerConfig& config,
   std::vector<PoolEntry> out;
   out.push_back(
       {std::make_unique<ProtectiveController>(
-           config.name, body, ProtectiveSpec{.kd = config.kd, .rest_time = config.settle_time}),
+           config.name, body, ProtectiveSpec{.kd = config.kd, .rest_time = config.settle_time, .reach = config.reach}),
        -1});
   return out;
 }

@@ -40,17 +40,11 @@ constexpr std::string_view kCharacterKeys[] = {
 constexpr std::string_view kSupervisorKeys[] = {"rate",          "blend", "blend_time",
                                                 "kk_blend_time", "start", "passive"};
 constexpr std::string_view kBlends[] = {"spline", "linear"};
-constexpr std::string_view kControllerDefKeys[] = {"name",
-                                                   "type",
-                                                   "clips",
-                                                   "loop",
-                                                   "threshold",
-                                                   "contact_threshold",
-                                                   "velocity_weight",
-                                                   "weights",
-                                                   "passive",
-                                                   "settle_time",
-                                                   "settle_error"};
+// clang-format off
+constexpr std::string_view kControllerDefKeys[] = {
+    "name", "type", "clips", "loop", "threshold", "contact_threshold", "velocity_weight",
+    "weights", "passive", "settle_time", "settle_error", "reach"};
+// clang-format on
 constexpr std::string_view kControllerTypes[] = {"clip", "protective"};
 constexpr std::string_view kGripKeys[] = {"segment", "target", "start", "end"};
 constexpr std::string_view kLsKeys[] = {"actions",
@@ -356,6 +350,7 @@ Status ReadControllerDef(const Locator& locator, const toml::table& table, std::
   if (Status s = ReadStrings(t, "passive", &def->passive); !s) return s;
   if (Status s = t.Number("settle_time", kPositive, &def->settle_time); !s) return s;
   if (Status s = t.Number("settle_error", kPositive, &def->settle_error); !s) return s;
+  if (Status s = t.Boolean("reach", &def->reach); !s) return s;
   return {};
 }
 

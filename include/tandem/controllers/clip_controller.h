@@ -5,8 +5,9 @@
 // character when the character's state matches one of its frames by Eq. 1 under its threshold,
 // the best frame being where it enters; its playback is placed where the character stands and
 // turned the way it faces (Eq. 1 leaves global translation and heading out, so the clip must be
-// put there). While it plays, the ground is passive to the character where the clip's own body
-// is on its floor (the clip's implicit constraint); a touch by anything active ends kinematic
+// put there). It does not bid for a simulated character that is falling. While it plays, the
+// ground is passive to the character (a kinematic body touches the floor only where the clip puts
+// it: the clip's implicit constraint); a touch by anything active ends kinematic
 // control unless the struck state still matches the clip within `contact_threshold` (a
 // secondary motion: the character pushes the other and is not pushed back).
 //
@@ -86,8 +87,6 @@ struct ClipControllerSpec {
   // [rad] a touch leaving s of the struck state to the playing frame at most this keeps the
   // character kinematic (0: every touch by an active object switches; large: never)
   double contact_threshold = 0;
-  // [m] the ground is passive to a body whose geometry the clip has within this of its floor
-  double ground_margin = 0.1;
   std::vector<std::string> passive;  // objects and characters passive while it plays
 };
 

@@ -19,6 +19,9 @@ struct ProtectiveSpec {
   double rest_time = 0.5;      // [s] at rest this long: succeeded
   double reach_ahead = 0.3;    // [m] how far ahead of the capture point the hands aim
   double head_flexion = 0.35;  // [rad] chin in: the head turned forward about the neck
+  // false: the same fall with no protective reflex (arms and head keep their pose): the
+  // comparison the issue asks for
+  bool reach = true;
 };
 
 class ProtectiveController final : public Controller {

@@ -38,6 +38,7 @@ struct ControllerConfig {
   control::KdParams kd;
   double settle_time = 1.0;    // [s] protective: how long it lies at rest before it succeeds
   double settle_error = 0.05;  // [m]
+  bool reach = true;           // protective: the arms reach and the head is held (false: limp)
 };
 
 // Pool entries of one definition; follow_through indices are within the returned list.

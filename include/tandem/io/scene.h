@@ -113,6 +113,7 @@ struct SceneControllerDef {
   std::vector<std::string> passive;          // objects and characters passive while it plays
   double settle_time = 1.0;                  // [s] > 0, its tracking controller's
   double settle_error = 0.05;                // [m] > 0
+  bool reach = true;                         // protective: false for a limp fall
   std::string where;                         // "file:line:column" of the definition
 };
 
