@@ -61,3 +61,11 @@ target_link_libraries(cipc_bench PRIVATE tandem::cipc tandem::io benchmark::benc
 add_executable(similarity_bench similarity_bench.cpp)
 target_link_libraries(similarity_bench PRIVATE tandem::anim tandem::core benchmark::benchmark
                       tandem_build_flags)
+
+# supervisor_bench: the supervisor per control tick with 10 controllers (budget <= 5 us) and one
+# supervised character's step against the plain KD pipeline's (budget <= 1.3x).
+add_executable(supervisor_bench supervisor_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/mocap_data.cpp)
+target_include_directories(supervisor_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(supervisor_bench PRIVATE TANDEM_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_link_libraries(supervisor_bench PRIVATE tandem::supervisor tandem::controllers tandem::io
+                      benchmark::benchmark tandem_build_flags)

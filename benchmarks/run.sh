@@ -18,9 +18,11 @@ here=$(cd "$(dirname "$0")" && pwd)
 binary=$1/benchmarks/bvh_bench
 physics_binary=$1/benchmarks/physics_bench
 similarity_binary=$1/benchmarks/similarity_bench
+supervisor_binary=$1/benchmarks/supervisor_bench
 [ -x "$binary" ] || { echo "bench: no benchmark binary at $binary" >&2; exit 2; }
 [ -x "$physics_binary" ] || { echo "bench: no benchmark binary at $physics_binary" >&2; exit 2; }
 [ -x "$similarity_binary" ] || { echo "bench: no benchmark binary at $similarity_binary" >&2; exit 2; }
+[ -x "$supervisor_binary" ] || { echo "bench: no benchmark binary at $supervisor_binary" >&2; exit 2; }
 if [ -n "${TANDEM_BENCH_MACHINE:-}" ]; then
   machine=$TANDEM_BENCH_MACHINE
 elif [ -n "${CI:-}" ]; then
@@ -33,6 +35,7 @@ mkdir -p "$out"
 csv=$out/bvh.csv
 physics_csv=$out/physics.csv
 similarity_csv=$out/similarity.csv
+supervisor_csv=$out/supervisor.csv
 
 "$binary" --benchmark_min_time="${BENCH_MIN_TIME:-1}" \
   --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
@@ -45,6 +48,10 @@ similarity_csv=$out/similarity.csv
 "$similarity_binary" --benchmark_min_time="${SIMILARITY_MIN_TIME:-0.2}" \
   --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
   --benchmark_out="$similarity_csv.tmp" --benchmark_out_format=csv
+# the supervisor: per tick with 10 controllers, a supervised step against a plain KD one (us)
+"$supervisor_binary" --benchmark_min_time="${PHYSICS_MIN_TIME:-0.2}" \
+  --benchmark_repetitions="${BENCH_REPETITIONS:-3}" --benchmark_report_aggregates_only=true \
+  --benchmark_out="$supervisor_csv.tmp" --benchmark_out_format=csv
 
 # Google Benchmark puts its context (date, CPUs, load) above the CSV header: keep the CSV clean
 # and the context in machine.txt. ("Library was built as DEBUG" there is about Debian's
@@ -62,11 +69,14 @@ similarity_csv=$out/similarity.csv
   sed '/^name,/,$d' "$physics_csv.tmp"
   echo "similarity_bench:"
   sed '/^name,/,$d' "$similarity_csv.tmp"
+  echo "supervisor_bench:"
+  sed '/^name,/,$d' "$supervisor_csv.tmp"
 } > "$out/machine.txt"
 sed -n '/^name,/,$p' "$csv.tmp" > "$csv"
 sed -n '/^name,/,$p' "$physics_csv.tmp" > "$physics_csv"
 sed -n '/^name,/,$p' "$similarity_csv.tmp" > "$similarity_csv"
-rm -f "$csv.tmp" "$physics_csv.tmp" "$similarity_csv.tmp"
+sed -n '/^name,/,$p' "$supervisor_csv.tmp" > "$supervisor_csv"
+rm -f "$csv.tmp" "$physics_csv.tmp" "$similarity_csv.tmp" "$supervisor_csv.tmp"
 
 # ours / assimp per file, from the medians; rates are per CPU second (Google Benchmark's default)
 echo
@@ -167,3 +177,15 @@ if [ -x "$server_binary" ]; then
   echo
   "$server_binary" --seconds "${SERVER_SECONDS:-10}" --csv "$out/server.csv"
 fi
+
+echo
+echo "Supervisor, median us from $supervisor_csv:"
+awk -F, '
+  { gsub(/"/, "") }
+  $1 ~ /_median$/ { name = $1; sub(/_median$/, "", name); t[name] = $3 }
+  END {
+    printf "tick with 10 controllers     %8.2f  (budget <= 5)\n", t["Supervisor/tick/10_controllers"]
+    printf "step, plain KD               %8.1f\n", t["Supervisor/step/plain_kd"]
+    printf "step, supervised (tracking)  %8.1f  ratio %.2f (budget <= 1.3)\n",
+           t["Supervisor/step/supervised"], t["Supervisor/step/supervised"] / t["Supervisor/step/plain_kd"]
+  }' "$supervisor_csv"

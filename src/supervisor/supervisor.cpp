@@ -7,6 +7,7 @@
 
 #include "tandem/anim/body_model.h"
 #include "tandem/controllers/pose_features.h"
+#include "tandem/core/assert.h"
 
 namespace tandem::supervisor {
 
@@ -108,6 +109,13 @@ void Supervisor::UpdateView(const control::Simulation& sim, double time) {
   };
 }
 
+void Supervisor::Request(int to, std::string reason) {
+  TANDEM_ASSERT(to >= 0 && to < pool_size(), "a controller of the pool");
+  pending_ = to;
+  pending_reason_ = std::move(reason);
+  pending_request_ = true;
+}
+
 void Supervisor::BeforeStep(control::Simulation& sim) {
   const int c = spec_.character;
   const double dt = sim.spec().timestep;
@@ -115,7 +123,16 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
   UpdateView(sim, t_next);
   if (pending_ >= 0) {
     const int to = std::exchange(pending_, -1);
-    Switch(sim, to, Transition::kKinematicToDynamic, std::move(pending_reason_), nullptr);
+    const bool from_k = pool_[active_].controller->mode() == ControlMode::kKinematic;
+    const bool to_k = pool_[to].controller->mode() == ControlMode::kKinematic;
+    const Transition t =
+        from_k ? (to_k ? Transition::kKinematicToKinematic : Transition::kKinematicToDynamic)
+               : (to_k ? Transition::kDynamicToKinematic : Transition::kDynamicToDynamic);
+    // a request into a kinematic clip enters where its bid says, if it bids
+    std::optional<controllers::Bid> bid;
+    if (std::exchange(pending_request_, false) && to_k)
+      bid = pool_[to].controller->CanActivate(view_);
+    Switch(sim, to, t, std::move(pending_reason_), bid ? &*bid : nullptr);
   } else if (t_next >= next_arbitration_ - 0.5 * dt) {
     next_arbitration_ = t_next + 1.0 / spec_.rate;
     Arbitrate(sim);
@@ -174,7 +191,10 @@ void Supervisor::Switch(control::Simulation& sim, int to, Transition transition,
   sim.AddEvent({"controller_switch", sim.time(), sim.spec().characters[c].name,
                 fmt::format("{} {} -> {}: {}", TransitionName(transition), from.name(), next.name(),
                             reason)});
-  const std::optional<controllers::Handover> playing = from.Playing(view_.time);
+  // a handover is in the clips of a kinematic controller and its tracking one alone
+  const bool paired = pool_[active_].follow_through == to || pool_[to].follow_through == active_;
+  const std::optional<controllers::Handover> playing =
+      paired ? from.Playing(view_.time) : std::nullopt;
   if (bid) {
     next.Activate(view_, *bid);
   } else if (playing) {

@@ -200,6 +200,29 @@ TEST(SupervisorTest, TheWalkerReturnsToItsClipWithoutAPop) {
   EXPECT_GE(checked, 10);
 }
 
+// A user's request hands the walker to its tracking controller at the next step, following the
+// walk from where it was, and back to the walk's clip.
+TEST(SupervisorTest, ARequestSwitchesAtTheNextStep) {
+  Scene s = MakeScene(0);
+  Supervisor& sup = const_cast<Supervisor&>(*s.supervisor);
+  while (s.sim.time() < 0.5) s.sim.Step();
+  sup.Request(1, "user");
+  s.sim.Step();
+  EXPECT_TRUE(s.sim.dynamic(0));
+  ASSERT_EQ(sup.switches().size(), 1u);
+  EXPECT_EQ(sup.switches()[0].transition, Transition::kKinematicToDynamic);
+  EXPECT_EQ(sup.switches()[0].reason, "user");
+  const controllers::Handover h = *sup.active().Playing(s.sim.time());
+  EXPECT_NEAR(h.clip_time, 0.5 + s.sim.spec().timestep, 0.002);  // the walk goes on from 0.5 s
+  while (s.sim.time() < 0.8) s.sim.Step();
+  EXPECT_LT(s.sim.metrics(0).tracking_error_mean, 0.03);
+  sup.Request(0, "user");
+  s.sim.Step();
+  EXPECT_FALSE(s.sim.dynamic(0));
+  EXPECT_EQ(sup.switches().back().transition, Transition::kDynamicToKinematic);
+  EXPECT_TRUE(sup.blending(s.sim.time()));
+}
+
 TEST(SupervisorTest, RerunsAreIdentical) {
   const auto run = [] {
     Scene s = MakeScene(1.0);
@@ -231,7 +254,8 @@ TEST(SupervisorTest, RefusesABadPool) {
       controllers::DefaultControllerRegistry().Create(config, sim->spec().characters[0].body);
   ASSERT_FALSE(unknown.ok());
   EXPECT_EQ(unknown.error().where, "x.toml:3");
-  EXPECT_NE(unknown.error().why.find("known: clip, protective"), std::string::npos) << unknown.error().why;
+  EXPECT_NE(unknown.error().why.find("known: clip, protective"), std::string::npos)
+      << unknown.error().why;
 }
 
 }  // namespace

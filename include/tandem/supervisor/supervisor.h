@@ -69,6 +69,11 @@ class Supervisor final : public control::StepHook {
                                                     std::vector<PoolEntry> pool,
                                                     control::Simulation& sim);
 
+  // A user's request (§2.8: "the user specifies a new task"): the pool's controller `to` takes
+  // over at the next step, following through from the active one where it can (a tracking
+  // controller from its clip), else with its own bid or its first frame. Event reason `reason`.
+  void Request(int to, std::string reason = "requested");
+
   void BeforeStep(control::Simulation& sim) override;
   void AfterStep(control::Simulation& sim) override;
 
@@ -96,7 +101,8 @@ class Supervisor final : public control::StepHook {
   std::vector<PoolEntry> pool_;
   int active_ = 0;
   double next_arbitration_ = 0;
-  int pending_ = -1;  // a K→D decided after a step, taken before the next
+  int pending_ = -1;  // a K→D decided after a step (or a request), taken before the next
+  bool pending_request_ = false;
   std::string pending_reason_;
   PoseBlend blend_;
   double blend_start_ = 0;
