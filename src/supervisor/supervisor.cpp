@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 
 #include "tandem/anim/body_model.h"
 #include "tandem/controllers/pose_features.h"
@@ -75,6 +76,7 @@ Result<std::unique_ptr<Supervisor>> Supervisor::Create(SupervisorSpec spec,
   }
   std::unique_ptr<Supervisor> s(new Supervisor(std::move(spec), std::move(pool)));
   s->active_ = start;
+  s->broken_.assign(s->pool_.size(), false);
   s->standing_height_ = anim::StandingPelvisHeight(sim.spec().characters[s->spec_.character].body);
   // the start controller takes the character where the simulation put it, at its first frame
   // that matches (the character starts on its own motion, which is usually the start's clip)
@@ -135,10 +137,26 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
     Switch(sim, to, t, std::move(pending_reason_), bid ? &*bid : nullptr);
   } else if (t_next >= next_arbitration_ - 0.5 * dt) {
     next_arbitration_ = t_next + 1.0 / spec_.rate;
-    Arbitrate(sim);
+    Arbitrate(sim, false);
   }
-  controllers::Controller& active = *pool_[active_].controller;
-  active.Target(view_, target_);
+  if (!ActiveTarget(sim)) {
+    // a controller that throws or gives a target that is not finite is failed, not the run:
+    // another takes over if one bids, else the character is left to physics where it is
+    const std::string why = std::exchange(failure_, {});
+    broken_[active_] = true;
+    sim.AddEvent({"controller_failed", sim.time(), sim.spec().characters[c].name,
+                  fmt::format("{}: {}", pool_[active_].controller->name(), why)});
+    if (!Arbitrate(sim, true) || !ActiveTarget(sim)) {
+      const physics::KinematicState& now = sim.state(c).bodies;
+      target_ = now;
+      physics::StopKinematicState(target_);
+      blend_.Stop();
+      sim.SetDynamic(c, true);
+      sim.SetFallsByTarget(c, false);
+      sim.SetExternalTarget(c, target_);
+      return;
+    }
+  }
   if (blend_.active(t_next - blend_start_)) {
     blend_.Apply(*view_.body, t_next - blend_start_, dt, target_);
   } else {
@@ -147,22 +165,52 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
   sim.SetExternalTarget(c, target_);
 }
 
-void Supervisor::Arbitrate(control::Simulation& sim) {
+bool Supervisor::ActiveTarget(control::Simulation&) {
+  if (broken_[active_]) {
+    failure_ = "failed before";
+    return false;
+  }
+  try {
+    pool_[active_].controller->Target(view_, target_);
+  } catch (const std::exception& e) {
+    failure_ = fmt::format("threw: {}", e.what());
+    return false;
+  }
+  const auto finite = [](const Vec3& v) { return v.allFinite(); };
+  bool ok = target_.bodies_w.size() == view_.body->bodies.size() &&
+            target_.linear_velocities_w.size() == target_.bodies_w.size() &&
+            target_.angular_velocities_w.size() == target_.bodies_w.size();
+  for (std::size_t b = 0; ok && b < target_.bodies_w.size(); ++b) {
+    ok = finite(target_.bodies_w[b].translation) &&
+         target_.bodies_w[b].rotation.coeffs().allFinite() &&
+         finite(target_.linear_velocities_w[b]) && finite(target_.angular_velocities_w[b]);
+  }
+  if (!ok) failure_ = "its target is not finite (or not of the character's bodies)";
+  return ok;
+}
+
+bool Supervisor::Arbitrate(control::Simulation& sim, bool failed) {
   const controllers::Controller& active = *pool_[active_].controller;
-  const ControllerStatus status = active.Status(view_);
-  if (status == ControllerStatus::kNominal) return;
+  const ControllerStatus status = failed ? ControllerStatus::kFailed : active.Status(view_);
+  if (status == ControllerStatus::kNominal) return false;
   // the active controller is done: the best bid among the others takes over (§2.4)
   int best = -1;
   controllers::Bid best_bid;
   for (int i = 0; i < pool_size(); ++i) {
-    if (i == active_) continue;
-    const std::optional<controllers::Bid> bid = pool_[i].controller->CanActivate(view_);
+    if (i == active_ || broken_[i]) continue;
+    std::optional<controllers::Bid> bid;
+    try {
+      bid = pool_[i].controller->CanActivate(view_);
+    } catch (const std::exception&) {
+      broken_[i] = true;  // a controller that throws takes no character
+      continue;
+    }
     if (bid && bid->score < best_bid.score) {
       best = i;
       best_bid = *bid;
     }
   }
-  if (best < 0) return;  // nobody can take it: the active one keeps it
+  if (best < 0) return false;  // nobody can take it: the active one keeps it
   const bool from_k = active.mode() == ControlMode::kKinematic;
   const bool to_k = pool_[best].controller->mode() == ControlMode::kKinematic;
   const Transition t =
@@ -173,6 +221,7 @@ void Supervisor::Arbitrate(control::Simulation& sim) {
                      status == ControllerStatus::kSucceeded ? "succeeded" : "failed",
                      pool_[best].controller->name(), best_bid.score),
          &best_bid);
+  return true;
 }
 
 void Supervisor::Switch(control::Simulation& sim, int to, Transition transition, std::string reason,

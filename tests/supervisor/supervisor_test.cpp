@@ -223,6 +223,61 @@ TEST(SupervisorTest, ARequestSwitchesAtTheNextStep) {
   EXPECT_TRUE(sup.blending(s.sim.time()));
 }
 
+// A controller whose target is not finite: failed by the supervisor, the walk takes over.
+class NanController final : public controllers::Controller {
+ public:
+  const std::string& name() const override { return name_; }
+  controllers::ControlMode mode() const override { return controllers::ControlMode::kKinematic; }
+  std::optional<controllers::Bid> CanActivate(const controllers::CharacterView&) const override {
+    return controllers::Bid{.score = 0};
+  }
+  void Activate(const controllers::CharacterView&, const controllers::Bid&) override {}
+  void Target(const controllers::CharacterView& view, physics::KinematicState& out) override {
+    out = view.state->bodies;
+    out.bodies_w[3].translation.x() = std::nan("");
+  }
+  controllers::ControllerStatus Status(const controllers::CharacterView&) const override {
+    return controllers::ControllerStatus::kNominal;
+  }
+
+ private:
+  std::string name_ = "nan";
+};
+
+TEST(SupervisorTest, AControllerThatGivesNaNIsFailedNotTheRun) {
+  auto setup = control::PrepareCharacter("walker", Walk());
+  ASSERT_TRUE(setup.ok());
+  control::SimulationSpec spec;
+  spec.characters.push_back(std::move(*setup));
+  auto sim = control::Simulation::Create(std::move(spec));
+  ASSERT_TRUE(sim.ok());
+  std::vector<PoolEntry> pool;
+  pool.push_back({std::make_unique<NanController>(), -1});
+  controllers::ControllerConfig config{
+      .name = "walk", .clips = {sim->spec().characters[0].motion}, .kd = *sim->kd_params(0)};
+  auto entries =
+      controllers::DefaultControllerRegistry().Create(config, sim->spec().characters[0].body);
+  ASSERT_TRUE(entries.ok());
+  for (auto& e : *entries) {
+    if (e.follow_through >= 0) e.follow_through += 1;
+    pool.push_back(std::move(e));
+  }
+  auto sup = Supervisor::Create({.character = 0, .start = "nan"}, std::move(pool), *sim);
+  ASSERT_TRUE(sup.ok()) << sup.error().message();
+  const Supervisor& s = static_cast<const Supervisor&>(sim->AddHook(std::move(*sup)));
+  for (int i = 0; i < 200; ++i) sim->Step();
+  EXPECT_EQ(s.active().name(), "walk");
+  bool failed = false;
+  for (const control::SimulationEvent& e : sim->TakeEvents()) {
+    failed = failed || (e.kind == "controller_failed" && e.detail.starts_with("nan: "));
+  }
+  EXPECT_TRUE(failed);
+  for (const Transform& b : sim->state(0).bodies.bodies_w) {
+    EXPECT_TRUE(b.translation.allFinite());
+  }
+  EXPECT_LT(sim->metrics(0).tracking_error_mean, 0.01);
+}
+
 TEST(SupervisorTest, RerunsAreIdentical) {
   const auto run = [] {
     Scene s = MakeScene(1.0);

@@ -157,7 +157,8 @@ struct CharacterTotals {
 struct SimulationEvent {
   // "contact_begin", "fall", "divergence", "launch", "motion_end" (the character's motion ended
   // and its last pose is held), "unsupported" (the airborne rule let go of a character that
-  // touched nothing for longer than it may), "controller_switch" (a supervisor's)
+  // touched nothing for longer than it may), "controller_switch" and "controller_failed" (a
+  // supervisor's)
   std::string kind;
   double time = 0;        // [s]
   std::string character;  // or the object for launches

@@ -10,7 +10,10 @@
 //   K→K  when a clip has ended and another bids; blended over kk_blend_time;
 //   D→D  when a dynamic controller has succeeded or failed and another's pre-condition holds.
 // Arbitration (asking the active controller's status and the others' bids) runs at `rate`;
-// touches are checked every physics step. Every switch is an event "controller_switch".
+// touches are checked every physics step. Every switch is an event "controller_switch". A
+// controller that throws or gives a target that is not finite is failed by the supervisor (event
+// "controller_failed"), never asked again, and another takes over; with none, the character is
+// left to physics where it is.
 //
 // Usage:
 //   auto sup = Supervisor::Create(spec, std::move(pool), sim);   // Result<unique_ptr<...>>
@@ -89,7 +92,12 @@ class Supervisor final : public control::StepHook {
  private:
   Supervisor(SupervisorSpec spec, std::vector<PoolEntry> pool);
   void UpdateView(const control::Simulation& sim, double time);
-  void Arbitrate(control::Simulation& sim);
+  // Asks the active controller's status (or takes it as failed) and, if it is done, switches to
+  // the best bid; whether it switched.
+  bool Arbitrate(control::Simulation& sim, bool failed);
+  // The active controller's target into target_; false (why in failure_) if it threw or is not
+  // finite.
+  bool ActiveTarget(control::Simulation& sim);
   void Switch(control::Simulation& sim, int to, Transition transition, std::string reason,
               const controllers::Bid* bid);
   // The name of whatever is on the other side of a contact, and whether it is active to the
@@ -109,6 +117,8 @@ class Supervisor final : public control::StepHook {
   double standing_height_ = 0;  // [m] the character's (anim::StandingPelvisHeight)
   double last_touch_ = -1e9;    // [s] the last step an active object touched the character
   std::vector<ControllerSwitch> switches_;
+  std::vector<bool> broken_;  // (pool) failed by the supervisor: threw or gave a non-finite target
+  std::string failure_;
   // per-step buffers
   controllers::CharacterView view_;
   std::vector<double> features_;
