@@ -155,6 +155,7 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   sim.touched_.resize(n);
   sim.fallen_.assign(n, false);
   sim.falls_by_target_.assign(n, true);
+  sim.controller_names_.assign(n, {});
   sim.aimed_done_.assign(sim.spec_.aimed_launches.size(), false);
   // the world's grips are the characters' in order (see the WorldSpec above)
   for (int c = 0, g = 0; c < n; ++c) {

@@ -356,7 +356,9 @@ std::string LiveWorld::StateJson(double realtime_factor, bool paused, std::uint6
                                     .error = m.tracking_error_mean,
                                     .live = live_[c].active,
                                     .performer_seq = live_[c].seq,
-                                    .ls = ls ? &views[c] : nullptr});
+                                    .ls = ls ? &views[c] : nullptr,
+                                    .controller = sim_->controller_name(c),
+                                    .dynamic = sim_->dynamic(c)});
   }
   std::vector<Transform> objects;
   for (std::size_t o = 0; o < spec().objects.size(); ++o) {

@@ -38,8 +38,11 @@ void ReplayRecorder::Record(const control::Simulation& sim,
   for (int c = 0; c < sim.num_characters(); ++c) {
     const control::CharacterSetup& setup = spec.characters[c];
     states.push_back(sim.world().GetCharacterState(c));
+    // a supervised character's target is its active controller's, not its own motion's
     targets.push_back(
-        physics::SampleKinematicState(setup.body, setup.motion, sim.MotionTime(c, sim.time())));
+        sim.controller_name(c).empty()
+            ? physics::SampleKinematicState(setup.body, setup.motion, sim.MotionTime(c, sim.time()))
+            : sim.target(c));
   }
   for (int c = 0; c < sim.num_characters(); ++c) {
     const control::CharacterSetup& setup = spec.characters[c];
@@ -49,7 +52,9 @@ void ReplayRecorder::Record(const control::Simulation& sim,
                                     .target_w = targets[c].bodies_w,
                                     .y = sim.metrics(c).y,
                                     .error = sim.metrics(c).tracking_error_mean,
-                                    .ls = c < static_cast<int>(ls.size()) ? ls[c] : nullptr});
+                                    .ls = c < static_cast<int>(ls.size()) ? ls[c] : nullptr,
+                                    .controller = sim.controller_name(c),
+                                    .dynamic = sim.dynamic(c)});
   }
   std::vector<Transform> objects;
   for (std::size_t o = 0; o < spec.objects.size(); ++o) {

@@ -126,6 +126,11 @@ std::string StateJson(double time, double realtime_factor, bool paused, std::uin
       fmt::format_to(std::back_inserter(out), "{}{:.3f}", b ? "," : "", y);
     }
     out += ']';
+    if (!ch.controller.empty()) {
+      out += ",\"controller\":";
+      AppendString(out, ch.controller);
+      out += ch.dynamic ? ",\"dynamic\":true" : ",\"dynamic\":false";
+    }
     if (ch.ls) {
       out += ",\"ls\":{\"x\":[";
       for (std::size_t b = 0; b < ch.ls->x.size(); ++b) {

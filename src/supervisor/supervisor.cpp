@@ -85,6 +85,7 @@ Result<std::unique_ptr<Supervisor>> Supervisor::Create(SupervisorSpec spec,
   controllers::Controller& first = *s->pool_[start].controller;
   const std::optional<controllers::Bid> bid = first.CanActivate(s->view_);
   first.Activate(s->view_, bid.value_or(controllers::Bid{}));
+  sim.SetControllerName(c, first.name());
   sim.SetDynamic(c, false);
   return s;
 }
@@ -153,6 +154,7 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
       blend_.Stop();
       sim.SetDynamic(c, true);
       sim.SetFallsByTarget(c, false);
+      sim.SetControllerName(c, "none (failed)");
       sim.SetExternalTarget(c, target_);
       return;
     }
@@ -252,6 +254,7 @@ void Supervisor::Switch(control::Simulation& sim, int to, Transition transition,
     next.Activate(view_, controllers::Bid{});
   }
   active_ = to;
+  sim.SetControllerName(c, next.name());
   // a controller that plays no motion (a protective one) has no target to judge a fall against
   sim.SetFallsByTarget(c, next.Playing(view_.time).has_value());
   if (next.mode() == ControlMode::kDynamic) {

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -460,6 +461,11 @@ TEST_F(CliTest, BumpSwitchesToPhysicsAtTheTouchAndBack) {
     tracking_frames += line.find(",walk.tracking,1") != std::string::npos;
   }
   EXPECT_GT(tracking_frames, 60);  // 1.2 s at 60 Hz
+  // the replay's states say which controller has the walker (the viewer's HUD line)
+  std::ifstream replay(dir_ / "replay.html");
+  const std::string html((std::istreambuf_iterator<char>(replay)), {});
+  EXPECT_NE(html.find(R"("controller":"walk.tracking","dynamic":true)"), std::string::npos);
+  EXPECT_NE(html.find(R"("controller":"walk","dynamic":false)"), std::string::npos);
 }
 
 // examples/trip.toml: the walker steps on the ball, goes dynamic, falls with its hands out

@@ -145,6 +145,9 @@ function applyState(s) {
     return `${c.name}: ${c.ls.action || 'example'} ${clock} at ${c.ls.example_time.toFixed(2)} s`;
   });
   if (hud.ls.length) $('colour_row').style.display = '';
+  // supervised characters: the active controller, and whether physics has the character
+  hud.controllers = s.characters.filter((c) => c.controller).map((c) =>
+    `${c.name}: ${c.controller} (${c.dynamic ? 'dynamic' : 'kinematic'})`);
   colourBodies(s);
   world.objects.forEach((m, o) => place(m, s.objects, 7 * o));
   if (s.characters.length) {
@@ -206,12 +209,13 @@ function noteEventsOf(data) {
 }
 
 // HUD
-const hud = { time: 0, rtf: 0, latency: null, states: 0, paused: false, ls: [] };
+const hud = { time: 0, rtf: 0, latency: null, states: 0, paused: false, ls: [], controllers: [] };
 function drawHud() {
   const lat = hud.latency === null ? '–' : `${hud.latency.toFixed(1)} ms`;
   $('hud').textContent = `sim time ${hud.time.toFixed(2)} s\nreal-time factor ${hud.rtf.toFixed(2)}\n` +
     `latency ${lat}\nstates ${hud.states}${hud.paused ? '\nPAUSED' : ''}` +
-    hud.ls.map((line) => '\nLS ' + line).join('');
+    hud.ls.map((line) => '\nLS ' + line).join('') +
+    hud.controllers.map((line) => '\ncontroller ' + line).join('');
 }
 
 // live: /view for the state, /control for commands

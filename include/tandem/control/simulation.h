@@ -206,6 +206,13 @@ class Simulation {
   // as under a supervisor's protective controller, whose target is the falling body's own pose).
   void SetFallsByTarget(int character, bool by_target) { falls_by_target_[character] = by_target; }
 
+  // What controls a character, for viewers and outputs: a supervisor's active controller (empty
+  // for a character without one).
+  void SetControllerName(int character, std::string name) {
+    controller_names_[character] = std::move(name);
+  }
+  const std::string& controller_name(int character) const { return controller_names_[character]; }
+
   // An event of a hook, logged with the simulation's own (TakeEvents).
   void AddEvent(SimulationEvent event) { events_.push_back(std::move(event)); }
 
@@ -282,7 +289,8 @@ class Simulation {
   std::vector<std::vector<double>> last_touch_;
   std::vector<std::vector<double>> last_support_;  // the same, of touching a support
   std::vector<bool> fallen_;
-  std::vector<bool> falls_by_target_;  // (ncharacters) SetFallsByTarget
+  std::vector<bool> falls_by_target_;          // (ncharacters) SetFallsByTarget
+  std::vector<std::string> controller_names_;  // (ncharacters) SetControllerName
   std::vector<bool> aimed_done_;
   std::vector<int> first_grip_;  // (ncharacters) the world's index of each character's first grip
   std::vector<SimulationEvent> events_;

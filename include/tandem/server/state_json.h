@@ -41,6 +41,9 @@ struct CharacterFrame {
   bool live = false;
   std::int64_t performer_seq = -1;
   const LsView* ls = nullptr;  // the character's LS policy, if it has one
+  // the supervisor's active controller (control::Simulation::controller_name); empty: none
+  std::string_view controller;
+  bool dynamic = true;  // under physics (false: kinematic playback)
 };
 
 // {"type":"scene",...}: the characters' bodies and the objects of `spec`.
