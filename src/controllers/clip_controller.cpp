@@ -57,11 +57,21 @@ Result<std::shared_ptr<const ClipLibrary>> ClipLibrary::Create(const anim::BodyM
   return std::shared_ptr<const ClipLibrary>(std::move(lib));
 }
 
-double ClipLibrary::Similarity(std::span<const double> a, std::span<const double> b) const {
-  TANDEM_ASSERT(a.size() == weights.size() && b.size() == weights.size(), "features");
-  double s = 0;
-  for (std::size_t n = 0; n < weights.size(); ++n) s += weights[n] * std::abs(a[n] - b[n]);
-  return s;
+int ClipLibrary::Frame(int clip, double clip_time) const {
+  const int frame = static_cast<int>(std::lround(clip_time * clips[clip].frame_rate));
+  return first_frames[clip] + std::clamp(frame, 0, clips[clip].num_frames - 1);
+}
+
+Handover ClipLibrary::Entry(const Bid& bid, const CharacterView& view) const {
+  const anim::Motion& clip = clips[bid.clip];
+  const double clip_time = bid.frame / clip.frame_rate;
+  physics::KinematicTrack track;
+  physics::KinematicState entry;
+  track.Sample(*body, clip, clip_time, entry);
+  return {.clip = bid.clip,
+          .clip_time = clip_time,
+          .placement = AlignClip(entry.bodies_w[0], view.state->bodies.bodies_w[0]),
+          .time = view.time};
 }
 
 void ClipPlayback::Start(const ClipLibrary& library, const Handover& from) {
@@ -114,16 +124,7 @@ std::optional<Bid> ClipController::CanActivate(const CharacterView& view) const 
 }
 
 void ClipController::Activate(const CharacterView& view, const Bid& bid) {
-  const anim::Motion& clip = library_->clips[bid.clip];
-  const double clip_time = bid.frame / clip.frame_rate;
-  physics::KinematicTrack track;
-  physics::KinematicState entry;
-  track.Sample(*library_->body, clip, clip_time, entry);
-  playback_.Start(*library_,
-                  {.clip = bid.clip,
-                   .clip_time = clip_time,
-                   .placement = AlignClip(entry.bodies_w[0], view.state->bodies.bodies_w[0]),
-                   .time = view.time});
+  playback_.Start(*library_, library_->Entry(bid, view));
 }
 
 void ClipController::Activate(const CharacterView& view, const Handover& from) {
@@ -134,8 +135,6 @@ void ClipController::Activate(const CharacterView& view, const Handover& from) {
 
 void ClipController::Target(const CharacterView& view, physics::KinematicState& out) {
   playback_.Sample(*library_, view.time, out);
-  target_features_.resize(library_->weights.size());
-  PoseFeatures(*library_->body, out, target_features_);
 }
 
 ControllerStatus ClipController::Status(const CharacterView& view) const {
@@ -156,8 +155,9 @@ bool ClipController::GroundIsPassive(int, const physics::KinematicState&) const 
 }
 
 bool ClipController::Absorbs(const CharacterView& view) const {
-  if (target_features_.size() != view.features.size()) return false;
-  return library_->Similarity(view.features, target_features_) <= spec_.contact_threshold;
+  const Handover at = playback_.At(*library_, view.time);
+  return library_->index->Similarity(view.features, library_->Frame(at.clip, at.clip_time)) <=
+         spec_.contact_threshold;
 }
 
 TrackingController::TrackingController(std::string name, std::shared_ptr<const ClipLibrary> library,
@@ -167,14 +167,7 @@ TrackingController::TrackingController(std::string name, std::shared_ptr<const C
 }
 
 void TrackingController::Activate(const CharacterView& view, const Bid& bid) {
-  const anim::Motion& clip = library_->clips[bid.clip];
-  physics::KinematicTrack track;
-  physics::KinematicState entry;
-  track.Sample(*library_->body, clip, bid.frame / clip.frame_rate, entry);
-  Activate(view,
-           Handover{.clip = bid.clip,
-                    .clip_time = bid.frame / clip.frame_rate,
-                    .placement = AlignClip(entry.bodies_w[0], view.state->bodies.bodies_w[0])});
+  Activate(view, library_->Entry(bid, view));
 }
 
 void TrackingController::Activate(const CharacterView& view, const Handover& from) {

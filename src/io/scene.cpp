@@ -127,24 +127,32 @@ Status ReadName(const TableReader& t, const std::vector<std::string>& taken, std
   return {};
 }
 
+// A table of segment names to numbers in `range` (y_overrides, a controller's weights).
+Status ReadSegmentNumbers(const Locator& locator, const TableReader& t, std::string_view key,
+                          const Range& range, std::map<std::string, double>* out) {
+  auto table = t.Table(key);
+  if (!table) return table.error();
+  if (!*table) return {};
+  const TableReader o(locator, **table, t.PathOf(key));
+  for (const auto& [name, value] : **table) {
+    if (!anim::SegmentFromName(name.str())) {
+      return locator.At(name.source(), fmt::format("{} has unknown segment '{}' (known: {})",
+                                                   o.path(), name.str(), SegmentNames()));
+    }
+    double v = 0;
+    if (Status s = o.Number(name.str(), range, &v); !s) return s;
+    (*out)[std::string(name.str())] = v;
+  }
+  return {};
+}
+
 Status ReadKd(const Locator& locator, const toml::table& table, std::string path, SceneKd* kd) {
   const TableReader t(locator, table, std::move(path));
   if (Status s = t.CheckKeys(kKdKeys); !s) return s;
   if (Status s = t.Number("y", kUnit, &kd->y); !s) return s;
   if (Status s = t.Number("alpha", kUnit, &kd->alpha); !s) return s;
-  auto overrides = t.Table("y_overrides");
-  if (!overrides) return overrides.error();
-  if (*overrides) {
-    const TableReader o(locator, **overrides, t.PathOf("y_overrides"));
-    for (const auto& [key, value] : **overrides) {
-      if (!anim::SegmentFromName(key.str())) {
-        return locator.At(key.source(), fmt::format("{} has unknown segment '{}' (known: {})",
-                                                    o.path(), key.str(), SegmentNames()));
-      }
-      double y = 0;
-      if (Status s = o.Number(key.str(), kUnit, &y); !s) return s;
-      kd->y_overrides[std::string(key.str())] = y;
-    }
+  if (Status s = ReadSegmentNumbers(locator, t, "y_overrides", kUnit, &kd->y_overrides); !s) {
+    return s;
   }
   if (Status s = t.Choice("airborne", kAirborne, &kd->airborne); !s) return s;
   if (Status s = t.Number("max_unsupported", kNonNegative, &kd->max_unsupported); !s) return s;
@@ -333,19 +341,8 @@ Status ReadControllerDef(const Locator& locator, const toml::table& table, std::
     return s;
   }
   if (Status s = t.Number("velocity_weight", kNonNegative, &def->velocity_weight); !s) return s;
-  auto weights = t.Table("weights");
-  if (!weights) return weights.error();
-  if (*weights) {
-    const TableReader w(locator, **weights, t.PathOf("weights"));
-    for (const auto& [key, value] : **weights) {
-      if (!anim::SegmentFromName(key.str())) {
-        return locator.At(key.source(), fmt::format("{} has unknown segment '{}' (known: {})",
-                                                    w.path(), key.str(), SegmentNames()));
-      }
-      double v = 0;
-      if (Status s = w.Number(key.str(), kNonNegative, &v); !s) return s;
-      def->weights[std::string(key.str())] = v;
-    }
+  if (Status s = ReadSegmentNumbers(locator, t, "weights", kNonNegative, &def->weights); !s) {
+    return s;
   }
   if (Status s = ReadStrings(t, "passive", &def->passive); !s) return s;
   if (Status s = t.Number("settle_time", kPositive, &def->settle_time); !s) return s;

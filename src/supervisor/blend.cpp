@@ -1,6 +1,7 @@
 #include "tandem/supervisor/blend.h"
 
 #include <algorithm>
+#include <utility>
 
 #include "tandem/core/assert.h"
 
@@ -60,7 +61,8 @@ void PoseBlend::Apply(const anim::BodyModel& body, double elapsed, double dt,
   Transform root = bodies[0];
   root.translation += w * root_position_ + wv * root_velocity_;
   root.rotation = RotationVectorToQuat(w * root_rotation_ + wv * root_spin_) * root.rotation;
-  std::vector<Transform> out(n);
+  std::vector<Transform>& out = scratch_;
+  out.resize(n);
   out[0] = root;
   for (int b = 1; b < n; ++b) {
     const int p = body.bodies[b].parent;
@@ -80,7 +82,7 @@ void PoseBlend::Apply(const anim::BodyModel& body, double elapsed, double dt,
     }
   }
   bodies = out;
-  last_ = std::move(out);
+  std::swap(last_, scratch_);
 }
 
 }  // namespace tandem::supervisor

@@ -29,6 +29,16 @@ const char* TransitionName(Transition t) {
   return "D->D";
 }
 
+namespace {
+
+Transition TransitionBetween(ControlMode from, ControlMode to) {
+  const bool from_k = from == ControlMode::kKinematic, to_k = to == ControlMode::kKinematic;
+  return from_k ? (to_k ? Transition::kKinematicToKinematic : Transition::kKinematicToDynamic)
+                : (to_k ? Transition::kDynamicToKinematic : Transition::kDynamicToDynamic);
+}
+
+}  // namespace
+
 Supervisor::Supervisor(SupervisorSpec spec, std::vector<PoolEntry> pool)
     : spec_(std::move(spec)), pool_(std::move(pool)) {}
 
@@ -82,6 +92,7 @@ Result<std::unique_ptr<Supervisor>> Supervisor::Create(SupervisorSpec spec,
   // that matches (the character starts on its own motion, which is usually the start's clip)
   const int c = s->spec_.character;
   s->UpdateView(sim, sim.time());
+  s->UpdateFeatures();
   controllers::Controller& first = *s->pool_[start].controller;
   const std::optional<controllers::Bid> bid = first.CanActivate(s->view_);
   first.Activate(s->view_, bid.value_or(controllers::Bid{}));
@@ -95,14 +106,11 @@ void Supervisor::UpdateView(const control::Simulation& sim, double time) {
   const anim::BodyModel& body = sim.spec().characters[c].body;
   const physics::CharacterState& state = sim.state(c);
   sim.world().GetStruckJointState(c, joints_);
-  features_.resize(controllers::FeatureSize(body));
-  controllers::PoseFeatures(body, state.bodies, joints_, features_);
   const control::CharacterMetrics& m = sim.metrics(c);
   view_ = controllers::CharacterView{
       .time = time,
       .body = &body,
       .state = &state,
-      .features = features_,
       .standing_height = standing_height_,
       .fallen = m.fallen,
       .tracking_error = m.tracking_error_mean,
@@ -110,6 +118,12 @@ void Supervisor::UpdateView(const control::Simulation& sim, double time) {
       .dynamic = sim.dynamic(c),
       .touched = time - last_touch_ < 0.1,
   };
+}
+
+void Supervisor::UpdateFeatures() {
+  features_.resize(controllers::FeatureSize(*view_.body));
+  controllers::PoseFeatures(*view_.body, view_.state->bodies, joints_, features_);
+  view_.features = features_;
 }
 
 void Supervisor::Request(int to, std::string reason) {
@@ -124,30 +138,32 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
   const double dt = sim.spec().timestep;
   const double t_next = sim.time() + dt;
   UpdateView(sim, t_next);
+  const bool arbitrating = t_next >= next_arbitration_ - 0.5 * dt;
+  if (pending_ >= 0 || arbitrating) UpdateFeatures();  // what bids are made on
   if (pending_ >= 0) {
     const int to = std::exchange(pending_, -1);
-    const bool from_k = pool_[active_].controller->mode() == ControlMode::kKinematic;
-    const bool to_k = pool_[to].controller->mode() == ControlMode::kKinematic;
     const Transition t =
-        from_k ? (to_k ? Transition::kKinematicToKinematic : Transition::kKinematicToDynamic)
-               : (to_k ? Transition::kDynamicToKinematic : Transition::kDynamicToDynamic);
+        TransitionBetween(pool_[active_].controller->mode(), pool_[to].controller->mode());
     // a request into a kinematic clip enters where its bid says, if it bids
     std::optional<controllers::Bid> bid;
-    if (std::exchange(pending_request_, false) && to_k)
+    if (std::exchange(pending_request_, false) &&
+        pool_[to].controller->mode() == ControlMode::kKinematic) {
       bid = pool_[to].controller->CanActivate(view_);
+    }
     Switch(sim, to, t, std::move(pending_reason_), bid ? &*bid : nullptr);
-  } else if (t_next >= next_arbitration_ - 0.5 * dt) {
+  } else if (arbitrating) {
     next_arbitration_ = t_next + 1.0 / spec_.rate;
     Arbitrate(sim, false);
   }
-  if (!ActiveTarget(sim)) {
+  if (!ActiveTarget()) {
     // a controller that throws or gives a target that is not finite is failed, not the run:
     // another takes over if one bids, else the character is left to physics where it is
     const std::string why = std::exchange(failure_, {});
     broken_[active_] = true;
     sim.AddEvent({"controller_failed", sim.time(), sim.spec().characters[c].name,
                   fmt::format("{}: {}", pool_[active_].controller->name(), why)});
-    if (!Arbitrate(sim, true) || !ActiveTarget(sim)) {
+    UpdateFeatures();
+    if (!Arbitrate(sim, true) || !ActiveTarget()) {
       const physics::KinematicState& now = sim.state(c).bodies;
       target_ = now;
       physics::StopKinematicState(target_);
@@ -167,7 +183,7 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
   sim.SetExternalTarget(c, target_);
 }
 
-bool Supervisor::ActiveTarget(control::Simulation&) {
+bool Supervisor::ActiveTarget() {
   if (broken_[active_]) {
     failure_ = "failed before";
     return false;
@@ -213,12 +229,7 @@ bool Supervisor::Arbitrate(control::Simulation& sim, bool failed) {
     }
   }
   if (best < 0) return false;  // nobody can take it: the active one keeps it
-  const bool from_k = active.mode() == ControlMode::kKinematic;
-  const bool to_k = pool_[best].controller->mode() == ControlMode::kKinematic;
-  const Transition t =
-      from_k ? (to_k ? Transition::kKinematicToKinematic : Transition::kKinematicToDynamic)
-             : (to_k ? Transition::kDynamicToKinematic : Transition::kDynamicToDynamic);
-  Switch(sim, best, t,
+  Switch(sim, best, TransitionBetween(active.mode(), pool_[best].controller->mode()),
          fmt::format("{} {}; {} bids {:.3f}", active.name(),
                      status == ControllerStatus::kSucceeded ? "succeeded" : "failed",
                      pool_[best].controller->name(), best_bid.score),
@@ -274,8 +285,21 @@ void Supervisor::Switch(control::Simulation& sim, int to, Transition transition,
   sim.SetDynamic(c, false);
 }
 
+std::string Supervisor::NameOf(const control::Simulation& sim,
+                               const physics::ContactSide& other) const {
+  switch (other.kind) {
+    case physics::ContactSide::Kind::kGround:
+      return "the ground";
+    case physics::ContactSide::Kind::kObject:
+      return sim.spec().objects[other.index].name;
+    case physics::ContactSide::Kind::kCharacter:
+      break;
+  }
+  return sim.spec().characters[other.index].name;
+}
+
 bool Supervisor::ActiveTouch(const control::Simulation& sim, const physics::ContactSide& other,
-                             int body, std::string& name) const {
+                             int body) const {
   const controllers::Controller& active = *pool_[active_].controller;
   const auto listed = [&](const std::string& n) {
     const auto p = active.passive();
@@ -284,14 +308,11 @@ bool Supervisor::ActiveTouch(const control::Simulation& sim, const physics::Cont
   };
   switch (other.kind) {
     case physics::ContactSide::Kind::kGround:
-      name = "the ground";
       return !listed("ground") && !active.GroundIsPassive(body, sim.target(spec_.character));
     case physics::ContactSide::Kind::kObject:
-      name = sim.spec().objects[other.index].name;
-      return !listed(name);
+      return !listed(sim.spec().objects[other.index].name);
     case physics::ContactSide::Kind::kCharacter:
-      name = sim.spec().characters[other.index].name;
-      return other.index != spec_.character && !listed(name);
+      return other.index != spec_.character && !listed(sim.spec().characters[other.index].name);
   }
   return false;
 }
@@ -303,14 +324,13 @@ void Supervisor::AfterStep(control::Simulation& sim) {
   for (const physics::Contact& k : sim.world().Contacts()) {
     for (const auto& [self, other] : {std::pair{k.a, k.b}, std::pair{k.b, k.a}}) {
       if (self.kind != physics::ContactSide::Kind::kCharacter || self.index != c) continue;
-      std::string name;
+      if (!touched.empty()) break;
       // dynamic: every object is active (§2.6), but the ground it stands on is no disturbance
-      const bool active = kinematic ? ActiveTouch(sim, other, self.body, name)
-                                    : other.kind != physics::ContactSide::Kind::kGround &&
-                                          ActiveTouch(sim, other, self.body, name);
-      if (active && touched.empty()) {
+      const bool active = (kinematic || other.kind != physics::ContactSide::Kind::kGround) &&
+                          ActiveTouch(sim, other, self.body);
+      if (active) {
         touched = fmt::format("{} touches {}", sim.spec().characters[c].body.bodies[self.body].name,
-                              name);
+                              NameOf(sim, other));
       }
     }
   }
@@ -320,6 +340,7 @@ void Supervisor::AfterStep(control::Simulation& sim) {
   const int follow = pool_[active_].follow_through;
   if (follow < 0) return;
   UpdateView(sim, sim.time());  // the struck state
+  UpdateFeatures();
   if (pool_[active_].controller->Absorbs(view_)) return;
   pending_ = follow;
   pending_reason_ = touched;

@@ -60,8 +60,11 @@ struct ClipLibrary {
 
   // [s] clip c's length
   double duration(int c) const { return clips[c].duration(); }
-  // Eq. 1's s between two feature vectors.
-  double Similarity(std::span<const double> a, std::span<const double> b) const;
+  // The index's frame of clip `clip` nearest to `clip_time` [s].
+  int Frame(int clip, double clip_time) const;
+  // Where a bid enters: the bid's frame placed where the character of `view` stands, facing the
+  // way it faces (AlignClip).
+  Handover Entry(const Bid& bid, const CharacterView& view) const;
 };
 
 // One clip playing from a time, placed in the world: what a clip controller and its tracking
@@ -115,7 +118,6 @@ class ClipController final : public Controller {
   std::shared_ptr<const ClipLibrary> library_;
   ClipControllerSpec spec_;
   ClipPlayback playback_;
-  std::vector<double> target_features_;  // of the last target (Absorbs)
 };
 
 struct TrackingSpec {

@@ -37,7 +37,8 @@ struct CharacterView {
   const anim::BodyModel* body = nullptr;
   const physics::CharacterState* state = nullptr;  // bodies, COM, momentum after the last step
   // Eq. 1's features of the state (controllers/pose_features.h); the joints' velocities are the
-  // struck ones (World::GetStruckJointState) when a kinematic character was touched
+  // struck ones (World::GetStruckJointState) when a kinematic character was touched. Set where
+  // the supervisor asks for bids (CanActivate) or about a touch (Absorbs), empty elsewhere.
   std::span<const double> features;
   double standing_height = 0;  // [m] the character's standing pelvis height
   bool fallen = false;         // control::CharacterMetrics::fallen

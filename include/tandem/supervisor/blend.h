@@ -43,6 +43,7 @@ class PoseBlend {
   Vec3 root_rotation_ = Vec3::Zero(), root_spin_ = Vec3::Zero();      // world rotation vectors
   std::vector<Vec3> local_rotation_, local_spin_;  // (nbodies) child frame, rotation vectors
   std::vector<Transform> last_;                    // (nbodies) the last output
+  std::vector<Transform> scratch_;                 // (nbodies) the output being made
 };
 
 }  // namespace tandem::supervisor

@@ -91,19 +91,23 @@ class Supervisor final : public control::StepHook {
 
  private:
   Supervisor(SupervisorSpec spec, std::vector<PoolEntry> pool);
+  // The view of the character's state after the last step, without features (they cost, and
+  // only bids and touches need them: UpdateFeatures).
   void UpdateView(const control::Simulation& sim, double time);
+  void UpdateFeatures();
   // Asks the active controller's status (or takes it as failed) and, if it is done, switches to
   // the best bid; whether it switched.
   bool Arbitrate(control::Simulation& sim, bool failed);
   // The active controller's target into target_; false (why in failure_) if it threw or is not
   // finite.
-  bool ActiveTarget(control::Simulation& sim);
+  bool ActiveTarget();
   void Switch(control::Simulation& sim, int to, Transition transition, std::string reason,
               const controllers::Bid* bid);
-  // The name of whatever is on the other side of a contact, and whether it is active to the
-  // character under the active controller.
-  bool ActiveTouch(const control::Simulation& sim, const physics::ContactSide& other, int body,
-                   std::string& name) const;
+  // Whether what is on the other side of a contact is active to the character under the active
+  // controller, and its name.
+  bool ActiveTouch(const control::Simulation& sim, const physics::ContactSide& other,
+                   int body) const;
+  std::string NameOf(const control::Simulation& sim, const physics::ContactSide& other) const;
 
   SupervisorSpec spec_;
   std::vector<PoolEntry> pool_;
