@@ -65,9 +65,11 @@ Result<std::vector<ClipSegmentSpec>> ParseTables(const toml::array& array,
     // [s] clip times
     if (Status s = t.Number("start", internal::kNonNegative, &spec.start); !s) return s.error();
     if (Status s = t.Number("end", internal::kNonNegative, &spec.end); !s) return s.error();
-    if (spec.start && spec.end && !(*spec.end > *spec.start)) {
-      return t.At(*t.Find("end"), fmt::format("{} ({} s) must be after start ({} s)",
-                                              t.PathOf("end"), *spec.end, *spec.start));
+    // A segment without a start begins at the clip's first frame, so end = 0 is empty too.
+    if (spec.end && !(*spec.end > spec.start.value_or(0.0))) {
+      return t.At(*t.Find("end"),
+                  fmt::format("{} ({} s) must be after start ({} s)", t.PathOf("end"), *spec.end,
+                              spec.start.value_or(0.0)));
     }
     if (const toml::node* node = t.Find("constraint")) {
       auto constraints = internal::ReadExampleConstraints(*node, t.PathOf("constraint"), locator);

@@ -92,6 +92,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"EndBeforeStart",
                 "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\nstart = 2\nend = 1\n",
                 "/data/actions.toml:5:7", "action[0].end (1 s) must be after start (2 s)"},
+        // Found by the fuzzer: without a start the segment begins at 0, so end = -0.0 is empty.
+        BadCase{"EndAtClipStart", "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\nend = -0.0\n",
+                "/data/actions.toml:4:7", "action[0].end (-0 s) must be after start (0 s)"},
         BadCase{"UnknownTopLevel", "[[action]]\nname = \"a\"\nclip = \"a.bvh\"\n[[segment]]\n",
                 "/data/actions.toml:4:3", "unknown key 'segment'"},
         BadCase{"NoActions", "[[negative]]\nclip = \"w.bvh\"\n", "/data/actions.toml",
