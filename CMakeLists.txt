@@ -37,6 +37,7 @@ add_subdirectory(src/cipc)
 add_subdirectory(src/recognition)
 add_subdirectory(src/controllers)
 add_subdirectory(src/supervisor)
+add_subdirectory(src/runtime)
 if(TANDEM_BUILD_SERVER)
   find_package(Boost 1.74 REQUIRED)  # Beast and Asio, header-only
   find_package(Threads REQUIRED)

@@ -1,6 +1,6 @@
 add_executable(tandem main.cpp cmd_info.cpp cmd_convert.cpp cmd_model.cpp cmd_run.cpp character.cpp
-               cmd_recognize.cpp scene_setup.cpp)
-target_link_libraries(tandem PRIVATE tandem::supervisor tandem::controllers tandem::recognition tandem::control tandem::physics tandem::io tandem::anim tandem::core CLI11::CLI11
+               cmd_recognize.cpp)
+target_link_libraries(tandem PRIVATE tandem::runtime tandem::supervisor tandem::controllers tandem::recognition tandem::control tandem::physics tandem::io tandem::anim tandem::core CLI11::CLI11
                       nlohmann_json::nlohmann_json fmt::fmt tandem_build_flags)
 target_include_directories(tandem PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # tandem cipc (issue 6)

@@ -1,33 +1,12 @@
-// Loading a capture as a character: the BVH, its body model, its placement in the world, with
-// the options every command that simulates shares (--mass, --mapping, --scale).
+// The command-line options of a character loaded from a capture (runtime/character.h).
 #pragma once
 
 #include <CLI/CLI.hpp>
-#include <string>
 
-#include "tandem/control/simulation.h"
-#include "tandem/core/error.h"
+#include "tandem/runtime/character.h"
 
 namespace tandem::apps {
 
-struct CharacterArgs {
-  double mass = 70.0;          // [kg]
-  std::string mapping;         // TOML body mapping, optional
-  double scale = 0;            // [m per file unit], 0: detect
-  double yaw = 0;              // [rad] placement in the world
-  Vec3 offset = Vec3::Zero();  // [m]
-};
-
-void AddCharacterOptions(CLI::App& cmd, CharacterArgs& args);
-
-struct LoadedCharacter {
-  control::CharacterSetup setup;  // motion placed on the floor and in the world (its preparation
-                                  // says how: leading frames, floor, placement)
-  double file_scale = 1;          // [m per BVH unit] of the file, to write results in its unit
-};
-
-// Reads the BVH and prepares it (control::PrepareCharacter).
-Result<LoadedCharacter> LoadCharacter(const std::string& name, const std::string& bvh,
-                                      const CharacterArgs& args);
+void AddCharacterOptions(CLI::App& cmd, runtime::CharacterOptions& options);
 
 }  // namespace tandem::apps

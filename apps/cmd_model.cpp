@@ -15,12 +15,12 @@ namespace {
 struct ModelArgs {
   std::string skeleton;
   std::string output;
-  CharacterArgs character;
+  runtime::CharacterOptions character;
   bool json = false;
 };
 
 int RunModelExport(const ModelArgs& args) {
-  auto loaded = LoadCharacter("character", args.skeleton, args.character);
+  auto loaded = runtime::LoadCharacter("character", args.skeleton, args.character);
   if (!loaded) return Fail(loaded.error().message());
   const anim::BodyModel& body = loaded->setup.body;
   const anim::Skeleton& skeleton = loaded->setup.motion.skeleton;

@@ -13,9 +13,7 @@
 #include <span>
 #include <vector>
 
-#include "character.h"
 #include "commands.h"
-#include "scene_setup.h"
 #include "tandem/anim/kinematics.h"
 #include "tandem/control/ls_stream.h"
 #include "tandem/control/simulation.h"
@@ -23,6 +21,7 @@
 #include "tandem/io/file.h"
 #include "tandem/io/gltf.h"
 #include "tandem/io/scene.h"
+#include "tandem/runtime/scene_setup.h"
 #ifdef TANDEM_WITH_SERVER
 #include "tandem/server/replay.h"
 #endif
@@ -154,8 +153,8 @@ int RunScene(const RunArgs& args) {
   if (!args.motion.empty()) scene->characters[0].motion = std::filesystem::absolute(args.motion);
   if (args.duration > 0) scene->duration = args.duration;
 
-  // characters, objects and launches (scene_setup.h, shared with tandem serve)
-  auto built = BuildSimulationSpec(*scene);
+  // characters, objects and launches (runtime/scene_setup.h, shared with tandem serve)
+  auto built = runtime::BuildSimulationSpec(*scene);
   if (!built) return Fail(built.error().message());
   control::SimulationSpec spec = std::move(built->spec);
   const std::vector<std::vector<control::LsFrame>> ls_frames = std::move(built->ls_frames);
@@ -176,7 +175,7 @@ int RunScene(const RunArgs& args) {
   auto sim = control::Simulation::Create(std::move(spec));
   if (!sim) return Fail(sim.error().message());
   // supervised characters switch controllers inside every step (supervisor/supervisor.h)
-  auto supervisors = AddSupervisors(built->supervisors, *sim);
+  auto supervisors = runtime::AddSupervisors(built->supervisors, *sim);
   if (!supervisors) return Fail(supervisors.error().message());
   // a dynamic LS character's frames are composed as the simulation reaches them, with what the
   // simulated body touches (control/ls_stream.h: landed feet are constrained for the character;

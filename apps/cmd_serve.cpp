@@ -9,8 +9,8 @@
 
 #include "cipc_live.h"
 #include "commands.h"
-#include "scene_setup.h"
 #include "tandem/io/scene.h"
+#include "tandem/runtime/scene_setup.h"
 #include "tandem/server/server.h"
 
 namespace tandem::apps {
@@ -47,7 +47,7 @@ int Serve(const ServeArgs& args) {
   } else {
     auto scene = io::ReadScene(args.scene);
     if (!scene) return Fail(scene.error().message());
-    auto built = BuildSimulationSpec(*scene);
+    auto built = runtime::BuildSimulationSpec(*scene);
     if (!built) return Fail(built.error().message());
     simulation = std::move(built->spec);
     placements = std::move(built->placements);

@@ -14,7 +14,8 @@ declare -A allowed=(
   [cipc]="core anim models cipc"
   [controllers]="core anim physics control recognition motion_graph controllers"
   [supervisor]="core anim physics control controllers supervisor"
-  [server]="core anim io physics control recognition controllers supervisor server"
+  [runtime]="core anim io physics control recognition controllers supervisor runtime"
+  [server]="core anim io physics control recognition controllers supervisor runtime server"
 )
 status=0
 for module in "${!allowed[@]}"; do

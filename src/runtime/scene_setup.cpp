@@ -1,4 +1,4 @@
-#include "scene_setup.h"
+#include "tandem/runtime/scene_setup.h"
 
 #include <fmt/format.h>
 
@@ -7,7 +7,6 @@
 #include <limits>
 #include <span>
 
-#include "character.h"
 #include "tandem/anim/floor.h"
 #include "tandem/anim/kinematics.h"
 #include "tandem/anim/retarget.h"
@@ -17,8 +16,9 @@
 #include "tandem/io/clip_sets.h"
 #include "tandem/io/file.h"
 #include "tandem/recognition/model_json.h"
+#include "tandem/runtime/character.h"
 
-namespace tandem::apps {
+namespace tandem::runtime {
 namespace {
 
 physics::Shape ShapeOf(const std::string& s) {
@@ -384,7 +384,7 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
                                  .gravity = scene.gravity,
                                  .ground_friction = scene.ground_friction};
   for (const io::SceneCharacter& c : scene.characters) {
-    CharacterArgs ca{
+    CharacterOptions ca{
         .mass = c.mass, .scale = c.scale.value_or(0), .yaw = c.yaw, .offset = c.offset};
     if (c.mapping) ca.mapping = c.mapping->string();
     auto loaded = LoadCharacter(c.name, c.motion.string(), ca);
@@ -523,4 +523,4 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene) {
   return out;
 }
 
-}  // namespace tandem::apps
+}  // namespace tandem::runtime

@@ -1,5 +1,6 @@
 // A scene file turned into what simulates it: characters loaded and placed, KD parameters,
-// objects and launches. Shared by `tandem run` and `tandem serve`.
+// objects and launches, supervisors. Shared by `tandem run` and `tandem serve` (and, to come,
+// batch runs and Python).
 #pragma once
 
 #include <cstdint>
@@ -13,7 +14,7 @@
 #include "tandem/recognition/example_clock.h"
 #include "tandem/supervisor/supervisor.h"
 
-namespace tandem::apps {
+namespace tandem::runtime {
 
 // A supervised character's supervisor and the definitions of its pool, clips loaded.
 struct SupervisorSetup {
@@ -53,4 +54,4 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene);
 Result<std::vector<const supervisor::Supervisor*>> AddSupervisors(
     std::vector<std::optional<SupervisorSetup>>& setups, control::Simulation& sim);
 
-}  // namespace tandem::apps
+}  // namespace tandem::runtime
