@@ -516,6 +516,42 @@ TEST_F(CliTest, TripFallsOnItsHandsGetsUpAndWalksOn) {
   EXPECT_GE(column(last, "walker.root_height_m"), 0.9 * column(first, "walker.root_height_m"));
 }
 
+// examples/kick.toml: the kicker stays kinematic through its kick (a secondary motion); the one
+// kicked switches at the touch, falls with its hands first, gets up and stands on (measured:
+// K->D 1.95 s, D->D 2.18 s, hand 2.60 s, D->K 4.90 s, K->K 10.85 s).
+TEST_F(CliTest, KickKnocksTheOtherDownAndItGetsUp) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "kick.toml";
+  const CliRun r =
+      Tandem("run " + Quote(scene.string()) + " --duration 11 -o " + Quote(dir_.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream events(dir_ / "events.jsonl");
+  std::vector<std::string> kicker, stander;
+  double hands = -1, head = -1;
+  for (std::string line; std::getline(events, line);) {
+    const auto e = nlohmann::json::parse(line);
+    const std::string detail = e["detail"];
+    const std::string who = e["who"];
+    if (e["kind"] == "controller_switch") {
+      (who == "kicker" ? kicker : stander).push_back(detail.substr(0, detail.find(':')));
+    }
+    if (who != "stander" || e["kind"] != "contact_begin" || !detail.ends_with("touches ground") ||
+        e["time_s"].get<double>() < 1.0) {
+      continue;
+    }
+    if (hands < 0 && (detail.starts_with("hand_") || detail.starts_with("forearm_"))) {
+      hands = e["time_s"];
+    }
+    if (head < 0 && detail.starts_with("head ")) head = e["time_s"];
+  }
+  EXPECT_TRUE(kicker.empty()) << kicker.front();
+  const std::vector<std::string> expected = {"K->D stand -> stand.tracking",
+                                             "D->D stand.tracking -> protect",
+                                             "D->K protect -> getup", "K->K getup -> stand"};
+  EXPECT_EQ(stander, expected);
+  ASSERT_GT(hands, 0);
+  EXPECT_TRUE(head < 0 || hands < head) << "hands " << hands << " s, head " << head << " s";
+}
+
 // What `tandem run` says of how a capture was prepared and held (docs/cli.md): the CMU Daz
 // release's pasted rest pose skipped, its sloped floor levelled, the motion's end before the
 // scene's, per-foot contact in metrics.csv, the residual support in the summary.
