@@ -272,6 +272,29 @@ function connect() {
 const characterName = () => (world && world.characters[selected ? selected.character : 0]?.name) ?? '';
 const bodyName = () => (selected ? world.characters[selected.character].names[selected.body] : 'thorax');
 
+// The replay's controller switches as marks over the scrubber, each at its frame, coloured by its
+// transition (K→D, D→K, K→K, D→D); a click goes there.
+const transitionClass = { 'K->D': 'kd', 'D->K': 'dk', 'K->K': 'kk', 'D->D': 'dd' };
+function markSwitches(seek) {
+  const marks = $('switches');
+  marks.replaceChildren();
+  const last = Math.max(1, replay.frames.length - 1);
+  replay.frames.forEach((s, f) => {
+    for (const e of s.events ?? []) {
+      if (e.kind !== 'controller_switch') continue;
+      const kind = e.detail.slice(0, 4);
+      const m = document.createElement('div');
+      m.className = 'mark ' + (transitionClass[kind] ?? '');
+      m.style.left = `${(100 * f) / last}%`;
+      m.textContent = kind.replace('->', '→');
+      m.title = `${e.time.toFixed(2)} s  ${e.who}: ${e.detail}`;
+      m.dataset.frame = String(f);
+      m.onclick = () => seek(f);
+      marks.appendChild(m);
+    }
+  });
+}
+
 // replay: a timeline over recorded states
 function startReplay() {
   $('status').textContent = 'replay';
@@ -293,6 +316,7 @@ function startReplay() {
     window.tandemState = s;
   };
   scrub.oninput = () => { playing = false; show(Number(scrub.value)); };
+  markSwitches((f) => { playing = false; show(f); });
   $('pause').onclick = () => { playing = !playing; };
   $('step').onclick = () => { playing = false; show(Math.min(frame + 1, replay.frames.length - 1)); };
   $('reset').onclick = () => show(0);

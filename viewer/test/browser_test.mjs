@@ -3,15 +3,16 @@
 // saved), a throw from the UI changes the simulated state; then, if given, a replay.html opens
 // from file:// and renders. The replay is of a scene with an LS policy: its HUD says what q_exp
 // is doing, and colouring the bodies by the LS weight x instead of the KD weight y recolours
-// them.
-// Usage: node browser_test.mjs TANDEM SCENE ARTIFACT_DIR [REPLAY_HTML]
+// them. A second replay, if given, is of a supervised scene: its controller switches are marks
+// over the scrubber, one per switch event, and a click on one shows that frame.
+// Usage: node browser_test.mjs TANDEM SCENE ARTIFACT_DIR [REPLAY_HTML [SUPERVISED_REPLAY_HTML]]
 import { chromium } from 'playwright-core';
 import { spawn } from 'node:child_process';
 import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
-const [tandem, sceneFile, artifacts, replayHtml] = process.argv.slice(2);
+const [tandem, sceneFile, artifacts, replayHtml, supervisedHtml] = process.argv.slice(2);
 if (!tandem || !sceneFile || !artifacts) {
   console.error('usage: node browser_test.mjs TANDEM SCENE ARTIFACT_DIR [REPLAY_HTML]');
   process.exit(2);
@@ -119,6 +120,24 @@ try {
     check(changed > 20, `colouring by x changed only ${changed} pixels`);
     console.log(`replay: LS HUD "${hudText.split('\n').find((l) => l.startsWith('LS'))}", ` +
                 `colouring by x changed ${changed} pixels; screenshot in ${artifacts}/replay_ls_x.png`);
+  }
+  if (supervisedHtml) {
+    const sup = await browser.newPage({ viewport: { width: 960, height: 600 } });
+    await sup.goto(pathToFileURL(supervisedHtml).href);
+    await sup.waitForFunction(() => window.tandemState, null, { timeout: 20000 });
+    const expected = await sup.evaluate(() => window.TANDEM_REPLAY.frames
+      .flatMap((s) => s.events ?? []).filter((e) => e.kind === 'controller_switch').length);
+    const marks = await sup.$$('#switches .mark');
+    check(expected > 0, 'the supervised replay has no controller switch');
+    check(marks.length === expected, `${marks.length} switch marks for ${expected} switches`);
+    const frame = Number(await marks[marks.length - 1].getAttribute('data-frame'));
+    await marks[marks.length - 1].click();
+    await sup.waitForTimeout(200);
+    const shown = await sup.evaluate(() => Number(document.querySelector('#scrub').value));
+    check(shown === frame, `a click on the last switch showed frame ${shown}, not ${frame}`);
+    const labels = await Promise.all(marks.map((m) => m.textContent()));
+    await sup.screenshot({ path: join(artifacts, 'replay_switches.png') });
+    console.log(`replay: ${marks.length} switch marks (${labels.join(', ')}); a click shows its frame`);
   }
   console.log('browser test: ok');
 } catch (e) {
