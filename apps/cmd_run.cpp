@@ -245,13 +245,18 @@ int RunScene(const RunArgs& args) {
   auto record_events = [&] {
     for (const control::SimulationEvent& e : sim->TakeEvents()) {
       frame_events.push_back(e);
-      nlohmann::json j{
-          {"time_s", e.time}, {"kind", e.kind}, {"who", e.character}, {"detail", e.detail}};
+      nlohmann::json j{{"time_s", e.time},
+                       {"kind", control::EventKindName(e.kind)},
+                       {"who", e.character},
+                       {"detail", e.detail}};
+      for (const control::EventField& f : e.fields) {
+        std::visit([&](const auto& v) { j[f.key] = v; }, f.value);
+      }
       events_jsonl += j.dump() + "\n";
       for (int c = 0; c < sim->num_characters(); ++c) {
         if (sim->spec().characters[c].name != e.character) continue;
-        recorded[c].divergences += e.kind == "divergence";
-        recorded[c].falls += e.kind == "fall";
+        recorded[c].divergences += e.kind == control::EventKind::kDivergence;
+        recorded[c].falls += e.kind == control::EventKind::kFall;
       }
     }
   };

@@ -36,6 +36,7 @@ int Serve(const ServeArgs& args) {
   std::vector<Transform> placements;
   std::vector<std::optional<recognition::PhaseFollowerSpec>> ls_follow;
   std::vector<std::optional<server::ScenePerformer>> scene_performers;
+  std::vector<std::optional<runtime::SupervisorSetup>> supervisors;
   std::shared_ptr<CipcDriver> driver;
   if (!args.cipc.empty()) {
     // the live CIPC scene: the two takes of the model, re-synthesized and steered
@@ -52,6 +53,7 @@ int Serve(const ServeArgs& args) {
     simulation = std::move(built->spec);
     placements = std::move(built->placements);
     ls_follow = std::move(built->ls_follow);
+    supervisors = std::move(built->supervisors);
     // until a performer connects, an LS character follows the scene's performer, composed with
     // what its simulated body touches (as in `tandem run`)
     for (std::size_t c = 0; c < built->ls_performers.size(); ++c) {
@@ -75,6 +77,7 @@ int Serve(const ServeArgs& args) {
                           .placements = std::move(placements),
                           .ls_follow = std::move(ls_follow),
                           .scene_performers = std::move(scene_performers),
+                          .supervisors = std::move(supervisors),
                           .host = args.host,
                           .port = args.port,
                           .viewer_dir = args.viewer,

@@ -80,12 +80,13 @@ tandem_add_test(ls_scenario_test SOURCES control/ls_scenario_test.cpp control/ls
 if(TANDEM_BUILD_SERVER)
   tandem_add_test(server_test
     SOURCES server/protocol_test.cpp server/live_world_test.cpp server/server_test.cpp
-    LIBS tandem::server tandem::io Boost::headers nlohmann_json::nlohmann_json)
+    LIBS tandem::server tandem::io Boost::headers nlohmann_json::nlohmann_json fmt::fmt)
 endif()
 
 # The web viewer in headless Debian chromium (viewer/test/browser_test.mjs, playwright-core):
 # live page against `tandem serve`, then the replay.html of a short `tandem run` from file:// (of
-# hang_follow.toml, whose LS policy the replay shows).
+# hang_follow.toml, whose LS policy the replay shows), and that of bump.toml, whose controller
+# switches it marks over the scrubber.
 # Screenshots go to test-artifacts/viewer/.
 if(TANDEM_BUILD_SERVER AND TARGET tandem_viewer)
   set(viewer_artifacts ${CMAKE_BINARY_DIR}/test-artifacts/viewer)
@@ -93,10 +94,15 @@ if(TANDEM_BUILD_SERVER AND TARGET tandem_viewer)
            COMMAND tandem run ${PROJECT_SOURCE_DIR}/examples/hang_follow.toml
                    -o ${viewer_artifacts}/run --duration 3 --quiet)
   set_tests_properties(viewer_replay_run PROPERTIES FIXTURES_SETUP viewer_replay)
+  add_test(NAME viewer_replay_supervised_run
+           COMMAND tandem run ${PROJECT_SOURCE_DIR}/examples/bump.toml
+                   -o ${viewer_artifacts}/bump --quiet)
+  set_tests_properties(viewer_replay_supervised_run PROPERTIES FIXTURES_SETUP viewer_replay)
   add_test(NAME viewer_browser
            COMMAND ${TANDEM_NODE} ${PROJECT_SOURCE_DIR}/viewer/test/browser_test.mjs
                    $<TARGET_FILE:tandem> ${PROJECT_SOURCE_DIR}/examples/ball_hit.toml
-                   ${viewer_artifacts} ${viewer_artifacts}/run/replay.html)
+                   ${viewer_artifacts} ${viewer_artifacts}/run/replay.html
+                   ${viewer_artifacts}/bump/replay.html)
   set_tests_properties(viewer_browser PROPERTIES FIXTURES_REQUIRED viewer_replay TIMEOUT 120)
 endif()
 if(TANDEM_BUILD_SERVER)

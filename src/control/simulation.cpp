@@ -12,6 +12,31 @@
 #include "tandem/core/assert.h"
 
 namespace tandem::control {
+
+std::string_view EventKindName(EventKind kind) {
+  switch (kind) {
+    case EventKind::kContactBegin:
+      return "contact_begin";
+    case EventKind::kFall:
+      return "fall";
+    case EventKind::kDivergence:
+      return "divergence";
+    case EventKind::kLaunch:
+      return "launch";
+    case EventKind::kMotionEnd:
+      return "motion_end";
+    case EventKind::kUnsupported:
+      return "unsupported";
+    case EventKind::kControllerSwitch:
+      return "controller_switch";
+    case EventKind::kControllerFailed:
+      return "controller_failed";
+    case EventKind::kControllerCycle:
+      return "controller_cycle";
+  }
+  return "event";
+}
+
 namespace {
 
 // [s] a body out of touch this long touches anew (contact_begin): the solver's contacts of a
@@ -150,6 +175,9 @@ Result<Simulation> Simulation::Create(SimulationSpec spec) {
   sim.targets_.resize(n);
   sim.tracks_.resize(n);
   sim.external_.resize(n);
+  sim.controlled_.resize(n);
+  sim.base_targets_.resize(n);
+  sim.base_times_.assign(n, std::numeric_limits<double>::quiet_NaN());
   sim.states_.resize(n);
   sim.touching_.resize(n);
   sim.touched_.resize(n);
@@ -248,26 +276,10 @@ void Simulation::Step() {
   // the contacts of the last step (a launch above changes no contact)
   const std::span<const physics::Contact> contacts = world_.Contacts();
   for (int c = 0; c < num_characters(); ++c) {
-    const CharacterSetup& setup = spec_.characters[c];
-    if (external_[c]) {
-      targets_[c] = *external_[c];
+    if (controlled_[c]) {
+      targets_[c] = *controlled_[c];
     } else {
-      tracks_[c].Sample(setup.body, setup.motion, MotionTime(c, t_next), targets_[c]);
-      if (setup.loop) {
-        if (const int cycle = MotionCycle(c, t_next); cycle > 0) {
-          physics::MoveKinematicState(anim::RepeatDisplacement(loop_displacements_[c], cycle),
-                                      targets_[c]);
-        }
-      } else if (setup.start + t_next > setup.motion.duration() + 0.5 * spec_.timestep) {
-        physics::StopKinematicState(targets_[c]);
-        if (totals_[c].motion_end_time < 0) {
-          totals_[c].motion_end_time = t_next;
-          events_.push_back(
-              {"motion_end", t_next, setup.name,
-               fmt::format("the motion ({:.2f} s from {:.2f} s) ended: its last pose is held",
-                           setup.motion.duration() - setup.start, setup.start)});
-        }
-      }
+      targets_[c] = BaseTarget(c);
     }
     world_.SetKinematicTarget(c, targets_[c]);
     if (controllers_[c] && !world_.kinematic(c)) {
@@ -278,9 +290,13 @@ void Simulation::Step() {
 
   for (const physics::WorldEvent& e : world_.TakeEvents()) {
     const bool launch = e.kind == physics::WorldEvent::Kind::kLaunch;
-    events_.push_back({launch ? "launch" : "divergence", e.time,
+    events_.push_back({launch ? EventKind::kLaunch : EventKind::kDivergence, e.time,
                        launch ? spec_.objects[e.index].name : spec_.characters[e.index].name,
                        e.detail});
+    if (launch) {
+      events_.back().fields.push_back(
+          {"speed_m_s", world_.ObjectVelocity(static_cast<int>(e.index)).norm()});
+    }
   }
   for (int c = 0; c < num_characters(); ++c) {
     world_.GetCharacterState(c, states_[c]);
@@ -323,6 +339,43 @@ void Simulation::SetExternalTarget(int c, const physics::KinematicState& target)
 }
 
 void Simulation::ClearExternalTarget(int c) { external_[c].reset(); }
+
+void Simulation::SetControllerTarget(int c, const physics::KinematicState& target) {
+  TANDEM_ASSERT(static_cast<int>(target.bodies_w.size()) == spec_.characters[c].body.num_bodies(),
+                "controller target does not match the character");
+  controlled_[c] = target;
+}
+
+const physics::KinematicState& Simulation::BaseTarget(int c) {
+  const double t_next = world_.time() + spec_.timestep;
+  if (base_times_[c] == t_next) return base_targets_[c];
+  base_times_[c] = t_next;
+  physics::KinematicState& target = base_targets_[c];
+  if (external_[c]) {
+    target = *external_[c];
+    return target;
+  }
+  const CharacterSetup& setup = spec_.characters[c];
+  tracks_[c].Sample(setup.body, setup.motion, MotionTime(c, t_next), target);
+  if (setup.loop) {
+    if (const int cycle = MotionCycle(c, t_next); cycle > 0) {
+      physics::MoveKinematicState(anim::RepeatDisplacement(loop_displacements_[c], cycle), target);
+    }
+  } else if (setup.start + t_next > setup.motion.duration() + 0.5 * spec_.timestep) {
+    physics::StopKinematicState(target);
+    if (totals_[c].motion_end_time < 0) {
+      totals_[c].motion_end_time = t_next;
+      events_.push_back(
+          {EventKind::kMotionEnd,
+           t_next,
+           setup.name,
+           fmt::format("the motion ({:.2f} s from {:.2f} s) ended: its last pose is held",
+                       setup.motion.duration() - setup.start, setup.start),
+           {{"duration_s", setup.motion.duration() - setup.start}}});
+    }
+  }
+  return target;
+}
 
 void Simulation::SetMotionFrame(int c, int frame, const anim::Pose& pose) {
   anim::Motion& motion = spec_.characters[c].motion;
@@ -474,8 +527,12 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   for (int b = 0; b < n; ++b) {
     if (!touching[b]) continue;
     if (world_.time() - last_touch_[c][b] > kContactGap) {
-      events_.push_back({"contact_begin", world_.time(), setup.name,
-                         fmt::format("{} touches {}", body.bodies[b].name, name(with[b]))});
+      std::string other = name(with[b]);
+      events_.push_back({EventKind::kContactBegin,
+                         world_.time(),
+                         setup.name,
+                         fmt::format("{} touches {}", body.bodies[b].name, other),
+                         {{"body", body.bodies[b].name}, {"other", std::move(other)}}});
     }
     last_touch_[c][b] = world_.time();
   }
@@ -494,9 +551,12 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
   m.fallen = target_up && (m.root_height < 0.5 * standing || trunk_on_ground);
   if (m.fallen && !fallen_[c]) {
     events_.push_back(
-        {"fall", world_.time(), setup.name,
+        {EventKind::kFall,
+         world_.time(),
+         setup.name,
          fmt::format("pelvis at {:.2f} m, target at {:.2f} m{}", m.root_height,
-                     m.target_root_height, trunk_on_ground ? ", the trunk on the ground" : "")});
+                     m.target_root_height, trunk_on_ground ? ", the trunk on the ground" : ""),
+         {{"pelvis_height_m", m.root_height}, {"target_height_m", m.target_root_height}}});
   }
   fallen_[c] = fallen_[c] || m.fallen;
   m.has_fallen = fallen_[c];
@@ -515,10 +575,13 @@ void Simulation::Measure(int c, std::span<const physics::Contact> contacts) {
     total.longest_unsupported = std::max(total.longest_unsupported, m.unsupported_time);
     if (controllers_[c] && !kinematic && controllers_[c]->released()) {
       if (total.released_time == 0) {
-        events_.push_back({"unsupported", world_.time(), setup.name,
+        events_.push_back({EventKind::kUnsupported,
+                           world_.time(),
+                           setup.name,
                            fmt::format("touched nothing for {:.2f} s, longer than its motion "
                                        "flies: left to physics",
-                                       controllers_[c]->unsupported_time())});
+                                       controllers_[c]->unsupported_time()),
+                           {{"unsupported_s", controllers_[c]->unsupported_time()}}});
       }
       total.released_time += dt;
     }

@@ -43,9 +43,10 @@ constexpr std::string_view kBlends[] = {"spline", "linear"};
 // clang-format off
 constexpr std::string_view kControllerDefKeys[] = {
     "name", "type", "clips", "loop", "threshold", "contact_threshold", "velocity_weight",
-    "weights", "passive", "settle_time", "settle_error", "reach"};
+    "weights", "passive", "settle_time", "settle_error", "reach", "horizon", "margin"};
 // clang-format on
-constexpr std::string_view kControllerTypes[] = {"clip", "protective"};
+constexpr std::string_view kControllerTypes[] = {"clip", "motion", "protective", "reflex",
+                                                 "balance"};
 constexpr std::string_view kGripKeys[] = {"segment", "target", "start", "end"};
 constexpr std::string_view kLsKeys[] = {"actions",
                                         "action",
@@ -334,6 +335,13 @@ Status ReadControllerDef(const Locator& locator, const toml::table& table, std::
   if (Status s = t.Choice("type", kControllerTypes, &def->type); !s) return s;
   std::vector<std::string> clips;
   if (Status s = ReadStrings(t, "clips", &clips); !s) return s;
+  if (!clips.empty() && def->type != "clip") {
+    return t.At(*t.Find("clips"),
+                fmt::format("{}: only a clip controller has clips (a {} "
+                            "controller plays {})",
+                            t.PathOf("clips"), def->type,
+                            def->type == "motion" ? "the character's own motion" : "no clip"));
+  }
   for (const std::string& clip : clips) def->clips.push_back(Resolve(scene_file, clip));
   if (Status s = t.Boolean("loop", &def->loop); !s) return s;
   if (Status s = t.Number("threshold", kNonNegative, &def->threshold); !s) return s;
@@ -348,6 +356,8 @@ Status ReadControllerDef(const Locator& locator, const toml::table& table, std::
   if (Status s = t.Number("settle_time", kPositive, &def->settle_time); !s) return s;
   if (Status s = t.Number("settle_error", kPositive, &def->settle_error); !s) return s;
   if (Status s = t.Boolean("reach", &def->reach); !s) return s;
+  if (Status s = t.Number("horizon", kPositive, &def->horizon); !s) return s;
+  if (Status s = t.Number("margin", kNonNegative, &def->margin); !s) return s;
   return {};
 }
 

@@ -327,7 +327,9 @@ Result<SupervisorSetup> BuildSupervisor(const io::SceneCharacter& c,
                                          .kd = setup.kd,
                                          .settle_time = d.settle_time,
                                          .settle_error = d.settle_error,
-                                         .reach = d.reach};
+                                         .reach = d.reach,
+                                         .horizon = d.horizon,
+                                         .margin = d.margin};
     config.weights.velocity_weight = d.velocity_weight;
     for (const auto& [segment, weight] : d.weights) {
       config.weights.segment[static_cast<int>(*anim::SegmentFromName(segment))] = weight;
@@ -350,9 +352,9 @@ Result<SupervisorSetup> BuildSupervisor(const io::SceneCharacter& c,
 
 }  // namespace
 
-Result<std::vector<const supervisor::Supervisor*>> AddSupervisors(
+Result<std::vector<supervisor::Supervisor*>> AddSupervisors(
     std::vector<std::optional<SupervisorSetup>>& setups, control::Simulation& sim) {
-  std::vector<const supervisor::Supervisor*> out(sim.num_characters(), nullptr);
+  std::vector<supervisor::Supervisor*> out(sim.num_characters(), nullptr);
   const controllers::ControllerRegistry registry = controllers::DefaultControllerRegistry();
   for (int c = 0; c < sim.num_characters() && c < static_cast<int>(setups.size()); ++c) {
     if (!setups[c]) continue;
@@ -371,7 +373,7 @@ Result<std::vector<const supervisor::Supervisor*>> AddSupervisors(
     }
     auto sup = supervisor::Supervisor::Create(setups[c]->spec, std::move(pool), sim);
     if (!sup) return sup.error();
-    out[c] = static_cast<const supervisor::Supervisor*>(&sim.AddHook(std::move(*sup)));
+    out[c] = static_cast<supervisor::Supervisor*>(&sim.AddHook(std::move(*sup)));
   }
   return out;
 }

@@ -2,5 +2,5 @@
 # one translation unit pays their compile time.
 tandem_add_library(server
   SOURCES protocol.cpp state_json.cpp live_world.cpp replay.cpp server.cpp
-  PUBLIC_LIBS tandem::control tandem::recognition tandem::physics tandem::anim tandem::core
+  PUBLIC_LIBS tandem::runtime tandem::control tandem::recognition tandem::physics tandem::anim tandem::core
   PRIVATE_LIBS tandem::io Boost::headers Threads::Threads fmt::fmt nlohmann_json::nlohmann_json)

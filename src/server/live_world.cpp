@@ -21,7 +21,8 @@ constexpr std::size_t kMaxEvents = 256;    // between two publishes; older ones 
 Result<LiveWorld> LiveWorld::Create(
     control::SimulationSpec spec, std::vector<Transform> placements,
     std::vector<std::optional<recognition::PhaseFollowerSpec>> follow,
-    std::vector<std::optional<ScenePerformer>> scene_performers) {
+    std::vector<std::optional<ScenePerformer>> scene_performers,
+    std::vector<std::optional<runtime::SupervisorSetup>> supervisors) {
   if (!placements.empty() && placements.size() != spec.characters.size()) {
     return Error{"cannot start the live world", "placements", "one per character is needed"};
   }
@@ -30,6 +31,9 @@ Result<LiveWorld> LiveWorld::Create(
   }
   if (!scene_performers.empty() && scene_performers.size() != spec.characters.size()) {
     return Error{"cannot start the live world", "scene_performers", "one per character is needed"};
+  }
+  if (!supervisors.empty() && supervisors.size() != spec.characters.size()) {
+    return Error{"cannot start the live world", "supervisors", "one per character is needed"};
   }
   follow.resize(spec.characters.size());
   scene_performers.resize(spec.characters.size());
@@ -48,6 +52,7 @@ Result<LiveWorld> LiveWorld::Create(
     spec.objects.push_back(o);
   }
   live.placements_ = std::move(placements);
+  live.supervisors_ = std::move(supervisors);
   live.live_.resize(spec.characters.size());
   live.ls_.resize(spec.characters.size());
   for (std::size_t c = 0; c < spec.characters.size(); ++c) {
@@ -99,6 +104,9 @@ Status LiveWorld::Build(control::SimulationSpec spec) {
   auto sim = control::Simulation::Create(std::move(spec));
   if (!sim) return Error{"cannot start the live world", sim.error().where, sim.error().why};
   sim_.emplace(std::move(*sim));
+  auto added = runtime::AddSupervisors(supervisors_, *sim_);
+  if (!added) return Error{"cannot start the live world", added.error().where, added.error().why};
+  supervised_ = std::move(*added);
   pushes_.clear();
   // the scene performers composed from their first frame again, on this simulation
   streams_.assign(num_characters(), std::nullopt);
@@ -267,6 +275,8 @@ Status LiveWorld::Apply(const Command& command) {
     const int b = FindBody(*c, p->body, e);
     if (b < 0) return e;
     pushes_.push_back({*c, b, p->force, time() + p->duration});
+    // a kinematic supervised character feels it: physics takes it from the next step on
+    if (supervised_[*c]) supervised_[*c]->Disturb(fmt::format("{} pushed", p->body));
     events_.push_back({"push", time(), p->character,
                        fmt::format("{} pushed with {:.0f} N for {:.2f} s", p->body, p->force.norm(),
                                    p->duration)});
@@ -313,8 +323,8 @@ void LiveWorld::Step() {
     }
   }
   sim_->Step();
-  for (control::SimulationEvent& e : sim_->TakeEvents()) {
-    events_.push_back({std::move(e.kind), e.time, std::move(e.character), std::move(e.detail)});
+  for (const control::SimulationEvent& e : sim_->TakeEvents()) {
+    events_.push_back(ToLiveEvent(e));
   }
   if (events_.size() > kMaxEvents) {
     events_.erase(events_.begin(), events_.end() - static_cast<std::ptrdiff_t>(kMaxEvents));

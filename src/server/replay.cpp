@@ -62,7 +62,7 @@ void ReplayRecorder::Record(const control::Simulation& sim,
   }
   std::vector<LiveEvent> live_events;
   for (const control::SimulationEvent& e : events) {
-    live_events.push_back({e.kind, e.time, e.character, e.detail});
+    live_events.push_back(ToLiveEvent(e));
   }
   frames_.push_back(
       StateJson(sim.time(), 1.0, false, frames_.size(), frames, objects, live_events));

@@ -769,7 +769,7 @@ Result<Server> Server::Start(ServerSpec spec) {
   }
   auto impl = std::make_shared<Impl>();
   auto live = LiveWorld::Create(spec.simulation, spec.placements, spec.ls_follow,
-                                std::move(spec.scene_performers));
+                                std::move(spec.scene_performers), std::move(spec.supervisors));
   if (!live) return live.error();
   impl->live.emplace(std::move(*live));
   impl->spec = std::move(spec);

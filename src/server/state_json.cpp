@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <iterator>
 
 #include "tandem/server/protocol.h"
@@ -156,10 +157,25 @@ std::string StateJson(double time, double realtime_factor, bool paused, std::uin
     AppendString(out, e.who);
     out += ",\"detail\":";
     AppendString(out, e.detail);
+    for (const control::EventField& f : e.fields) {
+      out += ',';
+      AppendString(out, f.key);
+      out += ':';
+      if (const double* v = std::get_if<double>(&f.value)) {
+        // a number the JSON can hold (a payload is never NaN; guard anyway)
+        fmt::format_to(std::back_inserter(out), "{}", std::isfinite(*v) ? *v : 0.0);
+      } else {
+        AppendString(out, std::get<std::string>(f.value));
+      }
+    }
     out += '}';
   }
   out += "]}";
   return out;
+}
+
+LiveEvent ToLiveEvent(const control::SimulationEvent& e) {
+  return {std::string(control::EventKindName(e.kind)), e.time, e.character, e.detail, e.fields};
 }
 
 }  // namespace tandem::server

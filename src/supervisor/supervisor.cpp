@@ -11,6 +11,12 @@
 #include "tandem/core/assert.h"
 
 namespace tandem::supervisor {
+namespace {
+
+// [s] a D→D switch straight back to the controller just left within this long is a cycle
+constexpr double kCycleWindow = 1.0;
+
+}  // namespace
 
 using controllers::ControllerStatus;
 using controllers::ControlMode;
@@ -91,7 +97,12 @@ Result<std::unique_ptr<Supervisor>> Supervisor::Create(SupervisorSpec spec,
   // the start controller takes the character where the simulation put it, at its first frame
   // that matches (the character starts on its own motion, which is usually the start's clip)
   const int c = s->spec_.character;
+  for (const PoolEntry& e : s->pool_) {
+    s->follows_motion_ |= e.controller->follows_motion();
+    s->interrupts_ |= e.controller->interrupts();
+  }
   s->UpdateView(sim, sim.time());
+  if (s->follows_motion_) s->view_.motion_target = &sim.BaseTarget(c);
   s->UpdateFeatures();
   controllers::Controller& first = *s->pool_[start].controller;
   const std::optional<controllers::Bid> bid = first.CanActivate(s->view_);
@@ -133,11 +144,39 @@ void Supervisor::Request(int to, std::string reason) {
   pending_request_ = true;
 }
 
+void Supervisor::Disturb(std::string reason) {
+  last_touch_ = view_.time;
+  const int follow = pool_[active_].follow_through;
+  if (pool_[active_].controller->mode() != ControlMode::kKinematic || pending_ >= 0 || follow < 0) {
+    return;
+  }
+  pending_ = follow;
+  pending_reason_ = std::move(reason);
+}
+
 void Supervisor::BeforeStep(control::Simulation& sim) {
   const int c = spec_.character;
   const double dt = sim.spec().timestep;
   const double t_next = sim.time() + dt;
   UpdateView(sim, t_next);
+  if (follows_motion_) view_.motion_target = &sim.BaseTarget(c);
+  if (interrupts_) {
+    // the world's moving objects, for the controllers that watch them
+    objects_.clear();
+    const std::vector<physics::ObjectSpec>& objects = sim.spec().objects;
+    for (int o = 0; o < static_cast<int>(objects.size()); ++o) {
+      if (!objects[o].dynamic) continue;
+      const Vec3& size = objects[o].size;
+      objects_.push_back({.index = o,
+                          .position = sim.world().ObjectPose(o).translation,
+                          .velocity = sim.world().ObjectVelocity(o),
+                          .radius = objects[o].shape == physics::Shape::kSphere ? size.x()
+                                    : objects[o].shape == physics::Shape::kCapsule
+                                        ? size.x() + size.y()
+                                        : size.norm()});
+    }
+    view_.objects = objects_;
+  }
   const bool arbitrating = t_next >= next_arbitration_ - 0.5 * dt;
   if (pending_ >= 0 || arbitrating) UpdateFeatures();  // what bids are made on
   if (pending_ >= 0) {
@@ -160,8 +199,11 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
     // another takes over if one bids, else the character is left to physics where it is
     const std::string why = std::exchange(failure_, {});
     broken_[active_] = true;
-    sim.AddEvent({"controller_failed", sim.time(), sim.spec().characters[c].name,
-                  fmt::format("{}: {}", pool_[active_].controller->name(), why)});
+    sim.AddEvent({control::EventKind::kControllerFailed,
+                  sim.time(),
+                  sim.spec().characters[c].name,
+                  fmt::format("{}: {}", pool_[active_].controller->name(), why),
+                  {{"controller", pool_[active_].controller->name()}, {"why", why}}});
     UpdateFeatures();
     if (!Arbitrate(sim, true) || !ActiveTarget()) {
       const physics::KinematicState& now = sim.state(c).bodies;
@@ -171,7 +213,7 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
       sim.SetDynamic(c, true);
       sim.SetFallsByTarget(c, false);
       sim.SetControllerName(c, "none (failed)");
-      sim.SetExternalTarget(c, target_);
+      sim.SetControllerTarget(c, target_);
       return;
     }
   }
@@ -180,7 +222,7 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
   } else {
     blend_.Stop();
   }
-  sim.SetExternalTarget(c, target_);
+  sim.SetControllerTarget(c, target_);
 }
 
 bool Supervisor::ActiveTarget() {
@@ -210,12 +252,34 @@ bool Supervisor::ActiveTarget() {
 bool Supervisor::Arbitrate(control::Simulation& sim, bool failed) {
   const controllers::Controller& active = *pool_[active_].controller;
   const ControllerStatus status = failed ? ControllerStatus::kFailed : active.Status(view_);
-  if (status == ControllerStatus::kNominal) return false;
-  // the active controller is done: the best bid among the others takes over (§2.4)
+  if (status == ControllerStatus::kNominal) return interrupts_ && Interrupt(sim);
+  // the active controller is done: the best bid among the others takes over (§2.4), but not the
+  // dynamic controller it took over from in a D→D switch just now: two controllers whose post-
+  // and pre-conditions meet both ways would hand the character back and forth every tick
+  const ControllerSwitch* last = switches_.empty() ? nullptr : &switches_.back();
+  const bool dynamic_now = active.mode() == ControlMode::kDynamic;
+  const auto cycle = [&](int i) {
+    return dynamic_now && last && last->transition == Transition::kDynamicToDynamic &&
+           last->to == active_ && last->from == i && view_.time - last->time < kCycleWindow &&
+           pool_[i].controller->mode() == ControlMode::kDynamic;
+  };
   int best = -1;
   controllers::Bid best_bid;
   for (int i = 0; i < pool_size(); ++i) {
     if (i == active_ || broken_[i]) continue;
+    if (cycle(i)) {
+      if (view_.time - cycle_noted_ >= kCycleWindow) {
+        cycle_noted_ = view_.time;
+        sim.AddEvent({control::EventKind::kControllerCycle,
+                      sim.time(),
+                      sim.spec().characters[spec_.character].name,
+                      fmt::format("{} would hand the character back to {} within {:.1f} s of "
+                                  "taking it: refused",
+                                  active.name(), pool_[i].controller->name(), kCycleWindow),
+                      {{"from", active.name()}, {"to", pool_[i].controller->name()}}});
+      }
+      continue;
+    }
     std::optional<controllers::Bid> bid;
     try {
       bid = pool_[i].controller->CanActivate(view_);
@@ -237,6 +301,34 @@ bool Supervisor::Arbitrate(control::Simulation& sim, bool failed) {
   return true;
 }
 
+bool Supervisor::Interrupt(control::Simulation& sim) {
+  // a reflex takes a kinematic character from a nominal controller (§2.6); the most urgent wins
+  const controllers::Controller& active = *pool_[active_].controller;
+  if (active.mode() != ControlMode::kKinematic) return false;
+  int best = -1;
+  controllers::Bid best_bid;
+  for (int i = 0; i < pool_size(); ++i) {
+    if (i == active_ || broken_[i] || !pool_[i].controller->interrupts()) continue;
+    std::optional<controllers::Bid> bid;
+    try {
+      bid = pool_[i].controller->CanActivate(view_);
+    } catch (const std::exception&) {
+      broken_[i] = true;
+      continue;
+    }
+    if (bid && bid->score < best_bid.score) {
+      best = i;
+      best_bid = *bid;
+    }
+  }
+  if (best < 0) return false;
+  Switch(sim, best, TransitionBetween(active.mode(), pool_[best].controller->mode()),
+         fmt::format("{} interrupts {}; bids {:.3f}", pool_[best].controller->name(), active.name(),
+                     best_bid.score),
+         &best_bid);
+  return true;
+}
+
 void Supervisor::Switch(control::Simulation& sim, int to, Transition transition, std::string reason,
                         const controllers::Bid* bid) {
   const int c = spec_.character;
@@ -250,13 +342,27 @@ void Supervisor::Switch(control::Simulation& sim, int to, Transition transition,
                        .reason = reason,
                        .linear_momentum = state.linear_momentum,
                        .angular_momentum = state.angular_momentum});
-  sim.AddEvent({"controller_switch", sim.time(), sim.spec().characters[c].name,
-                fmt::format("{} {} -> {}: {}", TransitionName(transition), from.name(), next.name(),
-                            reason)});
+  sim.AddEvent(
+      {control::EventKind::kControllerSwitch,
+       sim.time(),
+       sim.spec().characters[c].name,
+       fmt::format("{} {} -> {}: {}", TransitionName(transition), from.name(), next.name(), reason),
+       {{"from", from.name()},
+        {"to", next.name()},
+        {"transition", TransitionName(transition)},
+        {"reason", reason}}});
   // a handover is in the clips of a kinematic controller and its tracking one alone
   const bool paired = pool_[active_].follow_through == to || pool_[to].follow_through == active_;
   const std::optional<controllers::Handover> playing =
       paired ? from.Playing(view_.time) : std::nullopt;
+  if (next.layers()) {
+    // over the follow-through of what it interrupts, which goes on from where that was
+    const int under = pool_[active_].follow_through;
+    const std::optional<controllers::Handover> from_playing =
+        under >= 0 ? from.Playing(view_.time) : std::nullopt;
+    if (from_playing) pool_[under].controller->Activate(view_, *from_playing);
+    next.Layer(from_playing ? pool_[under].controller.get() : nullptr);
+  }
   if (bid) {
     next.Activate(view_, *bid);
   } else if (playing) {

@@ -552,6 +552,105 @@ TEST_F(CliTest, KickKnocksTheOtherDownAndItGetsUp) {
   EXPECT_TRUE(head < 0 || hands < head) << "hands " << hands << " s, head " << head << " s";
 }
 
+// examples/knockdown.toml: a "motion" controller (the character's own motion, a performer's
+// under serve) knocked over by a ball, protected, got up and given back (measured: K->D 1.16 s,
+// D->D 1.38 s, D->K 3.30 s, K->K 10.85 s).
+TEST_F(CliTest, KnockdownGivesTheCharacterBackToItsMotion) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "knockdown.toml";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream events(dir_ / "events.jsonl");
+  std::vector<std::string> transitions;
+  for (std::string line; std::getline(events, line);) {
+    const auto e = nlohmann::json::parse(line);
+    const std::string detail = e["detail"];
+    if (e["kind"] != "controller_switch") continue;
+    transitions.push_back(detail.substr(0, detail.find(':')));
+    // the same in the event's fields, for programs
+    EXPECT_EQ(e["transition"].get<std::string>() + " " + e["from"].get<std::string>() + " -> " +
+                  e["to"].get<std::string>(),
+              transitions.back());
+    EXPECT_FALSE(e["reason"].get<std::string>().empty());
+  }
+  const std::vector<std::string> expected = {"K->D performer -> performer.tracking",
+                                             "D->D performer.tracking -> protect",
+                                             "D->K protect -> getup", "K->K getup -> performer"};
+  EXPECT_EQ(transitions, expected);
+}
+
+// The first touches of `object` on `who` (body names) and the controller switches of a run.
+struct SupervisedRun {
+  std::vector<std::string> switches;  // "K->D walk -> duck"
+  std::vector<std::string> touches;   // bodies of `who` that `object` touched, in order
+};
+SupervisedRun ReadSupervisedRun(const fs::path& dir, const std::string& who,
+                                const std::string& object) {
+  SupervisedRun out;
+  std::ifstream events(dir / "events.jsonl");
+  for (std::string line; std::getline(events, line);) {
+    const auto e = nlohmann::json::parse(line);
+    const std::string detail = e["detail"];
+    if (e["who"] != who) continue;
+    if (e["kind"] == "controller_switch")
+      out.switches.push_back(detail.substr(0, detail.find(':')));
+    const std::string touch = " touches " + object;
+    if (e["kind"] == "contact_begin" && detail.ends_with(touch)) {
+      out.touches.push_back(detail.substr(0, detail.size() - touch.size()));
+    }
+  }
+  return out;
+}
+
+// examples/reflex.toml: the reflex interrupts the walk 0.45 s before the ball would reach the
+// head; the hands take it and the head is never touched. The same throw with the reflex taken out
+// of the pool hits the head (measured: reflex at 1.51 s, right hand 1.89 s; without it, head
+// and thorax at 1.95 s).
+TEST_F(CliTest, ReflexRaisesTheArmsBeforeTheBallReachesTheHead) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "reflex.toml";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " --duration 3.5 -o " +
+                          Quote((dir_ / "reflex").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const SupervisedRun with = ReadSupervisedRun(dir_ / "reflex", "walker", "ball");
+  ASSERT_GE(with.switches.size(), 2u);
+  EXPECT_EQ(with.switches[0], "K->D walk -> duck");
+  EXPECT_EQ(with.switches[1], "D->K duck -> walk");
+  ASSERT_FALSE(with.touches.empty());
+  EXPECT_TRUE(with.touches[0].starts_with("hand_") || with.touches[0].starts_with("forearm_"))
+      << with.touches[0];
+  EXPECT_EQ(std::count(with.touches.begin(), with.touches.end(), "head"), 0);
+  // without the reflex (the same controller slot made protective, which only bids in a fall)
+  std::ifstream in(scene);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.replace(text.find("type = \"reflex\""), 15, "type = \"protective\"");
+  const fs::path without = dir_ / "without.toml";
+  const std::string walk = "\"walk_wave.bvh\"";
+  text.replace(text.find(walk), walk.size(),
+               "\"" + (scene.parent_path() / "walk_wave.bvh").string() + "\"");
+  std::ofstream(without) << text;
+  const CliRun w = Tandem("run " + Quote(without.string()) + " --duration 3.5 -o " +
+                          Quote((dir_ / "without").string()));
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  const SupervisedRun bare = ReadSupervisedRun(dir_ / "without", "walker", "ball");
+  EXPECT_NE(std::count(bare.touches.begin(), bare.touches.end(), "head"), 0);
+}
+
+// examples/soccer.toml: the kicked ball flies at the goalie, whose reflex takes it on the hands
+// (measured: save at 1.99 s, right hand 2.35 s, back on its stance at 3.37 s); the kicker stays
+// kinematic.
+TEST_F(CliTest, SoccerGoalieTakesTheKickedBallOnItsHands) {
+  const fs::path scene = tandem::testing::SourceDir() / "examples" / "soccer.toml";
+  const CliRun r = Tandem("run " + Quote(scene.string()) + " -o " + Quote(dir_.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const SupervisedRun kicker = ReadSupervisedRun(dir_, "kicker", "ball");
+  EXPECT_TRUE(kicker.switches.empty());
+  EXPECT_FALSE(kicker.touches.empty());  // it kicked the ball
+  const SupervisedRun goalie = ReadSupervisedRun(dir_, "goalie", "ball");
+  const std::vector<std::string> expected = {"K->D stand -> save", "D->K save -> stand"};
+  EXPECT_EQ(goalie.switches, expected);
+  ASSERT_FALSE(goalie.touches.empty());
+  EXPECT_TRUE(goalie.touches[0].starts_with("hand_")) << goalie.touches[0];
+}
+
 // What `tandem run` says of how a capture was prepared and held (docs/cli.md): the CMU Daz
 // release's pasted rest pose skipped, its sloped floor levelled, the motion's end before the
 // scene's, per-foot contact in metrics.csv, the residual support in the summary.

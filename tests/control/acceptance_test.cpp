@@ -46,7 +46,8 @@ RunFigures Simulate(Simulation& sim, double duration) {
     r.max = std::max(r.max, m.tracking_error_max);
     ++steps;
     if (r.fall_time < 0 && m.root_height < 0.5) r.fall_time = sim.time();
-    for (const SimulationEvent& e : sim.TakeEvents()) r.divergences += e.kind == "divergence";
+    for (const SimulationEvent& e : sim.TakeEvents())
+      r.divergences += e.kind == EventKind::kDivergence;
   }
   r.mean /= std::max(1L, steps);
   r.fell = sim.metrics(0).has_fallen;
@@ -136,7 +137,7 @@ TEST_P(HeldEndTest, HoldsTheLastPoseAsWellAsTheClip) {
   long steps = 0;
   while (sim.time() < 2.0) {
     sim.Step();
-    for (const SimulationEvent& e : sim.TakeEvents()) ends += e.kind == "motion_end";
+    for (const SimulationEvent& e : sim.TakeEvents()) ends += e.kind == EventKind::kMotionEnd;
     sum += sim.metrics(0).tracking_error_mean;
     worst = std::max(worst, sim.metrics(0).tracking_error_max);
     ++steps;
@@ -247,7 +248,8 @@ TEST(UnsupportedTest, ACaptureWhoseBarIsMissingFalls) {
     int released = 0;
     while (sim.time() < 6.0) {
       sim.Step();
-      for (const SimulationEvent& e : sim.TakeEvents()) released += e.kind == "unsupported";
+      for (const SimulationEvent& e : sim.TakeEvents())
+        released += e.kind == EventKind::kUnsupported;
     }
     const CharacterTotals& t = sim.totals(0);
     RecordProperty(hold ? "held_residual_share" : "residual_share",
@@ -455,8 +457,9 @@ TEST(RandomSceneTest, FourHundredScenesStayFinite) {
     for (int step = 0; step < 150; ++step) {
       sim.Step();
       for (const SimulationEvent& e : sim.TakeEvents()) {
-        divergences += e.kind == "divergence";
-        touched = touched || (e.kind == "contact_begin" && e.detail.ends_with("touches ball"));
+        divergences += e.kind == EventKind::kDivergence;
+        touched =
+            touched || (e.kind == EventKind::kContactBegin && e.detail.ends_with("touches ball"));
       }
     }
     hits += touched;
@@ -489,7 +492,7 @@ TEST(RandomSceneTest, ABlowUpIsCaughtAndReported) {
   for (int step = 0; step < 200; ++step) {
     sim.Step();
     for (const SimulationEvent& e : sim.TakeEvents()) {
-      if (e.kind != "divergence") continue;
+      if (e.kind != EventKind::kDivergence) continue;
       ++divergences;
       detail = e.detail;
     }

@@ -1,10 +1,11 @@
-// Eq. 1's features and the clip controller's bid on the project's own walk.
+// Eq. 1's features and the clip controller's bid on the project's own walk; the reflex's watch.
 #include <gtest/gtest.h>
 
 #include "mocap_data.h"
 #include "tandem/control/simulation.h"
 #include "tandem/controllers/clip_controller.h"
 #include "tandem/controllers/pose_features.h"
+#include "tandem/controllers/reflex.h"
 #include "tandem/io/bvh.h"
 
 namespace tandem::controllers {
@@ -92,6 +93,40 @@ TEST(ClipControllerTest, BidsWithTheMatchingFrameUnderItsThreshold) {
   anim::Motion one = w.motion;
   one.num_frames = 1;
   EXPECT_FALSE(ClipLibrary::Create(w.body, {one}, {}).ok());
+}
+
+// The reflex sees a ball whose path reaches the head within its horizon, not one that misses,
+// moves away, is slow or comes too late; the score is the time to the closest approach.
+TEST(ReflexControllerTest, WatchesWhatFliesAtTheHead) {
+  const control::CharacterSetup walker = Walker();
+  physics::CharacterState state;
+  physics::KinematicTrack track;
+  track.Sample(walker.body, walker.motion, 0.0, state.bodies);
+  for (auto& v : state.bodies.linear_velocities_w) v.setZero();
+  for (const Transform& t : state.bodies.bodies_w) state.com_positions_w.push_back(t.translation);
+  const int head = walker.body.segment_to_body[static_cast<int>(anim::Segment::kHead)];
+  ASSERT_GE(head, 0);
+  const Vec3 at = state.com_positions_w[head];
+  ReflexController reflex("duck", walker.body, {.horizon = 0.6, .margin = 0.3});
+  std::vector<ObjectView> objects(1);
+  CharacterView view{.body = &walker.body, .state = &state};
+  const auto watch = [&](const Vec3& from, const Vec3& velocity) {
+    objects[0] = {.index = 0, .position = from, .velocity = velocity, .radius = 0.1};
+    view.objects = objects;
+    return reflex.Watch(view);
+  };
+  // 3 m ahead at 10 m/s, aimed to land on the head (leading gravity's drop over 0.3 s)
+  const Vec3 v(-10, 0, 0.5 * 9.81 * 0.3);
+  const auto threat = watch(at + Vec3(3, 0, 0), v);
+  ASSERT_TRUE(threat);
+  EXPECT_NEAR(threat->time, 0.3, 0.03);
+  EXPECT_GT(threat->from.x(), 0.9);  // it comes from +x
+  EXPECT_TRUE(reflex.CanActivate(view));
+  EXPECT_FALSE(watch(at + Vec3(3, 1.0, 0), v));              // passes a metre to the side
+  EXPECT_FALSE(watch(at + Vec3(3, 0, 0), -v));               // flies away
+  EXPECT_FALSE(watch(at + Vec3(3, 0, 0), 0.1 * v));          // too slow to be a threat
+  EXPECT_FALSE(watch(at + Vec3(9, 0, 0), Vec3(-10, 0, 4)));  // arrives after the horizon
+  EXPECT_FALSE(reflex.CanActivate(view));
 }
 
 }  // namespace

@@ -701,7 +701,8 @@ std::vector<Case> Cases() {
        "character[0].supervisor.rate must be > 0"},
       {"ControllerUnknownType",
        Replace(kSupervised.substr(1), "name = \"getup\"", "name = \"getup\"\ntype = \"cartwheel\""),
-       17, 8, "character[0].controllers[1].type must be one of clip, protective, got 'cartwheel'"},
+       17, 8,
+       "character[0].controllers[1].type must be one of clip, motion, protective, reflex, balance, got 'cartwheel'"},
       {"ControllerNameTwice", Replace(kSupervised.substr(1), "name = \"getup\"", "name = \"walk\""),
        16, 8, "character[0].controllers[1].name 'walk' is already the name of"},
       {"ControllerWeightUnknownSegment",
@@ -710,6 +711,11 @@ std::vector<Case> Cases() {
       {"ControllerThresholdNegative",
        Replace(kSupervised.substr(1), "threshold = 0.3", "threshold = -1"), 13, 13,
        "character[0].controllers[0].threshold must be >= 0"},
+      {"MotionControllerWithClips",
+       Replace(kSupervised.substr(1), "name = \"walk\"", "name = \"walk\"\ntype = \"motion\""), 12,
+       9,
+       "character[0].controllers[0].clips: only a clip controller has clips (a motion controller "
+       "plays the character's own motion)"},
       {"ControllerClipsNotStrings", Replace(kSupervised.substr(1), "[\"clips/walk.bvh\"]", "[1]"),
        11, 10, "character[0].controllers[0].clips[0] must be a non-empty string"},
   };

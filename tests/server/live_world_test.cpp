@@ -2,15 +2,21 @@
 // reach the simulation.
 #include "tandem/server/live_world.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 
 #include "error_spread.h"
+#include "mocap_data.h"
 #include "tandem/anim/sampling.h"
+#include "tandem/io/bvh.h"
+#include "tandem/io/scene.h"
 #include "tandem/recognition/example_clock.h"
 #include "tandem/recognition/features.h"
+#include "tandem/runtime/scene_setup.h"
 #include "test_scene.h"
 
 namespace tandem::server {
@@ -441,6 +447,81 @@ TEST(LiveWorld, RecognizedPhaseDrivesTheExampleOfALivePerformer) {
   auto refused = LiveWorld::Create(testing::WalkSpec(1), {}, std::move(stray));
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().where.find("actor"), std::string::npos) << refused.error().message();
+}
+
+// The supervisor under the live server (issue 16): a performer's character under a "motion"
+// controller follows the stream; a push knocks it over (y = 0 follow-through), it protects
+// itself, gets up on a get-up capture and is handed back to the performer, who kept streaming.
+TEST(LiveWorld, APerformersCharacterIsKnockedOverGetsUpAndFollowsAgain) {
+  const std::filesystem::path mocap = testing::MocapDir();
+  const std::string text =
+      fmt::format(R"(
+[[character]]
+name = "actor"
+motion = "{}"
+controller = "kd"
+  [character.kd]
+  y = 0.0
+  [character.supervisor]
+  start = "performer"
+  [[character.controllers]]
+  name = "performer"
+  type = "motion"
+  threshold = 0.5
+  [[character.controllers]]
+  name = "protect"
+  type = "protective"
+  settle_time = 0.5
+  [[character.controllers]]
+  name = "getup"
+  clips = ["{}", "{}"]
+  threshold = 0.8
+)",
+                  (testing::SourceDir() / "examples" / "stand_wave.bvh").string(),
+                  (mocap / "cmu_140_09_getup_30fps.bvh").string(),
+                  (mocap / "cmu_140_02_getup_prone_30fps.bvh").string());
+  auto scene = io::ParseScene(text, "/test/live_getup.toml");
+  ASSERT_TRUE(scene) << scene.error().message();
+  auto built = runtime::BuildSimulationSpec(*scene);
+  ASSERT_TRUE(built) << built.error().message();
+  auto live = LiveWorld::Create(std::move(built->spec), std::move(built->placements), {}, {},
+                                std::move(built->supervisors));
+  ASSERT_TRUE(live) << live.error().message();
+  // the performer streams the scene's own capture, looped, at its rate for 14 s
+  auto clip = io::ReadBvh(testing::SourceDir() / "examples" / "stand_wave.bvh");
+  ASSERT_TRUE(clip) << clip.error().message();
+  const anim::Motion& m = clip->motion;
+  const int steps_per_frame =
+      static_cast<int>(std::lround(1.0 / m.frame_rate / live->spec().timestep));
+  std::vector<std::string> switches;
+  std::string last_controller;
+  double performer_error = 1e9;
+  for (int f = 0; f < static_cast<int>(14 * m.frame_rate); ++f) {
+    live->SetLivePose(0, FrameOf(m, f % m.num_frames, f), m.frame_rate);
+    if (f == static_cast<int>(1.0 * m.frame_rate)) {
+      ASSERT_TRUE(live->Apply(PushCommand{
+          .character = "actor", .body = "thorax", .force = Vec3(0, 500, 0), .duration = 0.3}));
+    }
+    for (int s = 0; s < steps_per_frame; ++s) live->Step();
+    const auto state = nlohmann::json::parse(live->StateJson(1, false, f));
+    for (const auto& e : state["events"]) {
+      if (e["kind"] == "controller_switch") {
+        const std::string d = e["detail"];
+        switches.push_back(d.substr(0, d.find(':')));
+      }
+    }
+    last_controller = state["characters"][0]["controller"];
+    if (last_controller == "performer") performer_error = live->tracking_error(0);
+  }
+  ASSERT_GE(switches.size(), 4u) << ::testing::PrintToString(switches);
+  EXPECT_EQ(switches[0], "K->D performer -> performer.tracking");
+  EXPECT_EQ(switches[1], "D->D performer.tracking -> protect");
+  EXPECT_EQ(switches[2], "D->K protect -> getup");
+  EXPECT_EQ(switches.back(), "K->K getup -> performer");
+  EXPECT_EQ(last_controller, "performer");
+  // back on the stream: the body follows the performer's pose, placed where it got up
+  EXPECT_LT(performer_error, 0.05);
+  EXPECT_TRUE(live->live(0));
 }
 
 }  // namespace

@@ -269,13 +269,113 @@ TEST(SupervisorTest, AControllerThatGivesNaNIsFailedNotTheRun) {
   EXPECT_EQ(s.active().name(), "walk");
   bool failed = false;
   for (const control::SimulationEvent& e : sim->TakeEvents()) {
-    failed = failed || (e.kind == "controller_failed" && e.detail.starts_with("nan: "));
+    failed = failed ||
+             (e.kind == control::EventKind::kControllerFailed && e.detail.starts_with("nan: "));
   }
   EXPECT_TRUE(failed);
   for (const Transform& b : sim->state(0).bodies.bodies_w) {
     EXPECT_TRUE(b.translation.allFinite());
   }
   EXPECT_LT(sim->metrics(0).tracking_error_mean, 0.01);
+}
+
+// A controller that holds the character where it is and is done at once: kinematic, it has
+// failed (the supervisor must hand over); dynamic, it has succeeded and always bids.
+class DoneController final : public controllers::Controller {
+ public:
+  DoneController(std::string name, controllers::ControlMode mode)
+      : name_(std::move(name)), mode_(mode) {}
+  const std::string& name() const override { return name_; }
+  controllers::ControlMode mode() const override { return mode_; }
+  std::optional<controllers::Bid> CanActivate(const controllers::CharacterView&) const override {
+    if (mode_ == controllers::ControlMode::kKinematic) return std::nullopt;
+    return controllers::Bid{.score = 0};
+  }
+  void Activate(const controllers::CharacterView&, const controllers::Bid&) override {}
+  void Target(const controllers::CharacterView& view, physics::KinematicState& out) override {
+    out = view.state->bodies;
+  }
+  controllers::ControllerStatus Status(const controllers::CharacterView&) const override {
+    return mode_ == controllers::ControlMode::kKinematic
+               ? controllers::ControllerStatus::kFailed
+               : controllers::ControllerStatus::kSucceeded;
+  }
+
+ private:
+  std::string name_;
+  controllers::ControlMode mode_;
+};
+
+// Two dynamic controllers whose post-conditions meet each other's pre-conditions would hand the
+// character back and forth at every arbitration; the supervisor refuses the switch straight back
+// (event controller_cycle) and the second keeps it.
+TEST(SupervisorTest, ACycleOfDynamicControllersIsRefused) {
+  auto setup = control::PrepareCharacter("walker", Walk());
+  ASSERT_TRUE(setup.ok());
+  control::SimulationSpec spec;
+  spec.characters.push_back(std::move(*setup));
+  auto sim = control::Simulation::Create(std::move(spec));
+  ASSERT_TRUE(sim.ok());
+  std::vector<PoolEntry> pool;
+  pool.push_back({std::make_unique<DoneController>("start", controllers::ControlMode::kKinematic)});
+  pool.push_back({std::make_unique<DoneController>("ping", controllers::ControlMode::kDynamic)});
+  pool.push_back({std::make_unique<DoneController>("pong", controllers::ControlMode::kDynamic)});
+  auto sup = Supervisor::Create({.character = 0}, std::move(pool), *sim);
+  ASSERT_TRUE(sup.ok()) << sup.error().message();
+  const Supervisor& s = static_cast<const Supervisor&>(sim->AddHook(std::move(*sup)));
+  for (int i = 0; i < 500; ++i) sim->Step();
+  ASSERT_EQ(s.switches().size(), 2u);
+  EXPECT_EQ(s.switches()[1].transition, Transition::kDynamicToDynamic);
+  int cycles = 0;
+  for (const control::SimulationEvent& e : sim->TakeEvents())
+    cycles += e.kind == control::EventKind::kControllerCycle;
+  EXPECT_EQ(cycles, 1);  // noted once per second, not every tick
+}
+
+// The balance controller, asked to take the walker mid-stride, holds a stance under the support
+// rule: the character stays up and comes to rest, the controller succeeds, and then the walk bids
+// by Eq. 1 and takes it back (D→K).
+TEST(SupervisorTest, TheBalanceControllerHoldsAStance) {
+  auto setup = control::PrepareCharacter("walker", Walk());
+  ASSERT_TRUE(setup.ok());
+  setup->kd.support.alpha = 0.5;
+  control::SimulationSpec spec;
+  spec.characters.push_back(std::move(*setup));
+  auto sim = control::Simulation::Create(std::move(spec));
+  ASSERT_TRUE(sim.ok());
+  const anim::BodyModel& body = sim->spec().characters[0].body;
+  const controllers::ControllerRegistry registry = controllers::DefaultControllerRegistry();
+  auto walk = registry.Create({.name = "walk",
+                               .clips = {sim->spec().characters[0].motion},
+                               .loop = true,
+                               .kd = *sim->kd_params(0)},
+                              body);
+  auto balance = registry.Create(
+      {.name = "balance", .type = "balance", .threshold = 0.5, .kd = *sim->kd_params(0)}, body);
+  ASSERT_TRUE(walk.ok() && balance.ok());
+  std::vector<PoolEntry> pool = std::move(*walk);
+  for (PoolEntry& e : *balance) pool.push_back(std::move(e));
+  auto sup = Supervisor::Create({.character = 0}, std::move(pool), *sim);
+  ASSERT_TRUE(sup.ok()) << sup.error().message();
+  Supervisor& s = static_cast<Supervisor&>(sim->AddHook(std::move(*sup)));
+  while (sim->time() < 0.5) sim->Step();
+  s.Request(2, "user");
+  double lowest = 1e9, slowest = 1e9;  // [m] pelvis, [m/s] centre of mass while balancing
+  while (sim->time() < 3.5) {
+    sim->Step();
+    if (s.active().name() != "balance") continue;
+    lowest = std::min(lowest, sim->state(0).bodies.bodies_w[0].translation.z());
+    slowest = std::min(slowest, sim->state(0).linear_momentum.norm() / body.total_mass);
+  }
+  ASSERT_EQ(s.switches().size(), 2u);
+  EXPECT_EQ(s.switches()[0].to, 2);
+  EXPECT_EQ(s.switches()[1].transition, Transition::kDynamicToKinematic);
+  EXPECT_NE(s.switches()[1].reason.find("balance succeeded"), std::string::npos)
+      << s.switches()[1].reason;
+  EXPECT_GE(s.switches()[1].time - s.switches()[0].time, 1.0);  // still for settle_time
+  EXPECT_FALSE(sim->metrics(0).has_fallen);
+  EXPECT_GT(lowest, 0.8 * anim::StandingPelvisHeight(body));
+  EXPECT_LT(slowest, 0.1);
 }
 
 TEST(SupervisorTest, RerunsAreIdentical) {
@@ -309,7 +409,8 @@ TEST(SupervisorTest, RefusesABadPool) {
       controllers::DefaultControllerRegistry().Create(config, sim->spec().characters[0].body);
   ASSERT_FALSE(unknown.ok());
   EXPECT_EQ(unknown.error().where, "x.toml:3");
-  EXPECT_NE(unknown.error().why.find("known: clip, protective"), std::string::npos)
+  EXPECT_NE(unknown.error().why.find("known: balance, clip, motion, protective, reflex"),
+            std::string::npos)
       << unknown.error().why;
 }
 

@@ -14,6 +14,8 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
+#include <variant>
 #include <vector>
 
 #include "tandem/anim/body_model.h"
@@ -154,24 +156,42 @@ struct CharacterTotals {
   double motion_end_time = -1;
 };
 
+// What happened; its name in events.jsonl and the viewers' messages is EventKindName's.
+enum class EventKind {
+  kContactBegin,      // "contact_begin": a body touches something anew (body, other)
+  kFall,              // "fall": down while its target is up (pelvis_height_m, target_height_m)
+  kDivergence,        // "divergence": the physics blew up for the character
+  kLaunch,            // "launch": a scripted or aimed launch of an object (speed_m_s)
+  kMotionEnd,         // "motion_end": the motion ended, its last pose is held (duration_s)
+  kUnsupported,       // "unsupported": the airborne rule let go of it (unsupported_s)
+  kControllerSwitch,  // "controller_switch": a supervisor's (from, to, transition, reason)
+  kControllerFailed,  // "controller_failed": a controller threw or gave NaN (controller, why)
+  kControllerCycle,   // "controller_cycle": a D→D switch straight back refused (from, to)
+};
+std::string_view EventKindName(EventKind kind);
+
+// One named value of an event's payload, for programs: a number (SI units, the key says which)
+// or a text.
+struct EventField {
+  std::string key;
+  std::variant<double, std::string> value;
+};
+
 struct SimulationEvent {
-  // "contact_begin", "fall", "divergence", "launch", "motion_end" (the character's motion ended
-  // and its last pose is held), "unsupported" (the airborne rule let go of a character that
-  // touched nothing for longer than it may), "controller_switch" and "controller_failed" (a
-  // supervisor's)
-  std::string kind;
-  double time = 0;        // [s]
-  std::string character;  // or the object for launches
-  std::string detail;
+  EventKind kind = EventKind::kContactBegin;
+  double time = 0;                 // [s]
+  std::string character;           // or the object for launches
+  std::string detail;              // the same for people, one line
+  std::vector<EventField> fields;  // the payload, per kind as listed above
 };
 
 class Simulation;
 
 // Work done in every step beside the characters' controllers: a supervisor switching its
 // character between kinematic and dynamic control (supervisor/supervisor.h). BeforeStep runs
-// first in Simulation::Step, before the step's targets are sampled (it may set external targets,
-// switch characters, change KD parameters); AfterStep last, once the step is taken, its states
-// read and measured (the step's contacts are the world's).
+// first in Simulation::Step, before the step's targets are sampled (it may set controller
+// targets, switch characters, change KD parameters); AfterStep last, once the step is taken, its
+// states read and measured (the step's contacts are the world's).
 class StepHook {
  public:
   virtual ~StepHook() = default;
@@ -223,6 +243,16 @@ class Simulation {
   void ClearExternalTarget(int character);
   bool has_external_target(int character) const { return external_[character].has_value(); }
 
+  // What character c follows in the step being taken (ending at time() + timestep) when no
+  // controller target replaces it: its external target if it has one, else its motion there.
+  // Sampled once per step, when first asked for (a hook's BeforeStep may ask).
+  const physics::KinematicState& BaseTarget(int character);
+  // A supervisor's target: from the next step on, character c follows `target` instead of its
+  // base target (which stays what a live performer or the motion gives), until
+  // ClearControllerTarget. Its size must match the character's bodies.
+  void SetControllerTarget(int character, const physics::KinematicState& target);
+  void ClearControllerTarget(int character) { controlled_[character].reset(); }
+
   // New KD parameters for a character under the KD controller (its weights start over from the
   // rule); kinematic and ragdoll characters ignore them. The timestep is the simulation's.
   void SetKdParams(int character, KdParams params);
@@ -273,9 +303,12 @@ class Simulation {
   std::vector<std::optional<KdController>> controllers_;
   std::vector<physics::KinematicTrack> tracks_;
   std::vector<physics::KinematicState> targets_;
-  std::vector<std::optional<physics::KinematicState>> external_;  // live targets, per character
-  std::vector<physics::CharacterState> states_;                   // read once after each step
-  std::vector<std::vector<bool>> touching_;                       // per-step buffers of Measure
+  std::vector<std::optional<physics::KinematicState>> external_;    // live targets, per character
+  std::vector<std::optional<physics::KinematicState>> controlled_;  // SetControllerTarget
+  std::vector<physics::KinematicState> base_targets_;  // (ncharacters) BaseTarget's, sampled at
+  std::vector<double> base_times_;                     // this time [s] (NaN: not yet)
+  std::vector<physics::CharacterState> states_;        // read once after each step
+  std::vector<std::vector<bool>> touching_;            // per-step buffers of Measure
   std::vector<std::vector<physics::ContactSide>> touched_;
   std::vector<CharacterMetrics> metrics_;
   std::vector<CharacterTotals> totals_;

@@ -30,6 +30,14 @@ enum class ControlMode { kKinematic, kDynamic };
 // §2.1's post-conditions.
 enum class ControllerStatus { kNominal, kSucceeded, kFailed };
 
+// A dynamic object of the world as a controller sees it.
+struct ObjectView {
+  int index = 0;                 // in the world's objects
+  Vec3 position = Vec3::Zero();  // [m] its centre
+  Vec3 velocity = Vec3::Zero();  // [m/s]
+  double radius = 0;             // [m] of a sphere around it
+};
+
 // What a controller sees of its character: the state after the last step and the time of the
 // step about to be taken.
 struct CharacterView {
@@ -46,6 +54,13 @@ struct CharacterView {
   Balance balance;             // falling, at rest (controllers/balance.h)
   bool dynamic = false;        // under physics now (a kinematic character does not fall)
   bool touched = false;        // an active object touched it in the last step
+  // What the character would follow without a supervisor at `time`: its scene motion, or the
+  // live performer streaming into it (control::Simulation::BaseTarget). Set only for pools with
+  // a controller that follows it (Controller::follows_motion), else null.
+  const physics::KinematicState* motion_target = nullptr;
+  // The world's moving objects after the last step (dynamic ones). Set only for pools with a
+  // controller that interrupts (Controller::interrupts), else empty.
+  std::span<const ObjectView> objects;
 };
 
 // A controller's offer to take the character: `score` is Eq. 1's similarity s_i of its entry
@@ -107,6 +122,16 @@ class Controller {
     (void)view;
     return false;
   }
+  // Whether it plays the character's own motion (CharacterView::motion_target).
+  virtual bool follows_motion() const { return false; }
+  // Whether it may take the character from a kinematic controller that is nominal: it is asked
+  // for a bid at every arbitration, and sees the world's objects (CharacterView::objects).
+  virtual bool interrupts() const { return false; }
+  // Whether it runs over the follow-through of the controller it takes over from (a reflex over
+  // the clip's tracking controller): the supervisor activates that follow-through as at a K→D
+  // switch and hands it over with Layer (null: there is none).
+  virtual bool layers() const { return false; }
+  virtual void Layer(Controller* under) { (void)under; }
   // Names of objects and characters passive to the character while this controller is active.
   virtual std::span<const std::string> passive() const { return {}; }
 };

@@ -1,8 +1,11 @@
 // Controllers created by type name, as a scene file names them (§2.1: any controller that answers
 // the supervisor's queries may join a pool). A type's factory turns one controller definition
 // into the pool entries it brings: "clip" brings a kinematic clip controller and the dynamic
-// tracking controller that follows through for it (named "<name>.tracking"); "protective" the
-// protective fall controller (controllers/protective.h).
+// tracking controller that follows through for it (named "<name>.tracking"); "motion" the same
+// pair on the character's own motion or live performer (controllers/motion_controller.h);
+// "protective" the protective fall controller (controllers/protective.h); "reflex" the reflex that
+// raises the arms against an object flying at the head (controllers/reflex.h); "balance" the
+// stand controller that holds a stance under the support rule (controllers/stand.h).
 //
 // Usage:
 //   const ControllerRegistry registry = DefaultControllerRegistry();
@@ -39,6 +42,8 @@ struct ControllerConfig {
   double settle_time = 1.0;    // [s] protective: how long it lies at rest before it succeeds
   double settle_error = 0.05;  // [m]
   bool reach = true;           // protective: the arms reach and the head is held (false: limp)
+  double horizon = 0.6;        // [s] reflex: how far ahead objects' paths are looked at
+  double margin = 0.3;         // [m] reflex: closest approach to the head that is a threat
 };
 
 // Pool entries of one definition; follow_through indices are within the returned list.
@@ -58,7 +63,8 @@ class ControllerRegistry {
   std::map<std::string, ControllerFactory> factories_;
 };
 
-// The registry with every controller type Tandem has: "clip", "protective".
+// The registry with every controller type Tandem has: "balance", "clip", "motion", "protective",
+// "reflex".
 ControllerRegistry DefaultControllerRegistry();
 
 }  // namespace tandem::controllers

@@ -114,6 +114,8 @@ struct SceneControllerDef {
   double settle_time = 1.0;                  // [s] > 0, its tracking controller's
   double settle_error = 0.05;                // [m] > 0
   bool reach = true;                         // protective: false for a limp fall
+  double horizon = 0.6;                      // [s] reflex: how far ahead it looks
+  double margin = 0.3;                       // [m] reflex: closest approach to the head
   std::string where;                         // "file:line:column" of the definition
 };
 

@@ -51,7 +51,7 @@ Result<SceneSimulation> BuildSimulationSpec(const io::Scene& scene);
 
 // The supervisors of `setups` (SceneSimulation::supervisors) created on `sim` and added to it as
 // hooks; per character the supervisor, or null for characters without one.
-Result<std::vector<const supervisor::Supervisor*>> AddSupervisors(
+Result<std::vector<supervisor::Supervisor*>> AddSupervisors(
     std::vector<std::optional<SupervisorSetup>>& setups, control::Simulation& sim);
 
 }  // namespace tandem::runtime

@@ -23,6 +23,7 @@
 #include "tandem/core/error.h"
 #include "tandem/physics/world.h"
 #include "tandem/recognition/example_clock.h"
+#include "tandem/runtime/scene_setup.h"
 #include "tandem/server/protocol.h"
 #include "tandem/server/scene_performer.h"
 #include "tandem/server/state_json.h"
@@ -41,10 +42,14 @@ class LiveWorld {
   // performer and gives q_exp's time (unset: the example's own clock, the simulation's time).
   // `scene_performers` is empty or (ncharacters): for a dynamic LS character, what drives it
   // until a live performer does (unset, or a kinematic character: its scene motion as given).
+  // `supervisors` is empty or (ncharacters): a supervised character's supervisor
+  // (runtime/scene_setup.h), created again at every reset; a "motion" controller of its pool
+  // plays the live performer's stream (controllers/motion_controller.h).
   static Result<LiveWorld> Create(
       control::SimulationSpec spec, std::vector<Transform> placements = {},
       std::vector<std::optional<recognition::PhaseFollowerSpec>> follow = {},
-      std::vector<std::optional<ScenePerformer>> scene_performers = {});
+      std::vector<std::optional<ScenePerformer>> scene_performers = {},
+      std::vector<std::optional<runtime::SupervisorSetup>> supervisors = {});
 
   int num_characters() const { return sim_->num_characters(); }
   // The scene with the server's projectiles added to its objects.
@@ -119,9 +124,11 @@ class LiveWorld {
   std::optional<control::Simulation> sim_;
   std::vector<Transform> placements_;
   std::vector<Live> live_;
-  std::vector<std::optional<control::LsPolicy>> ls_;               // (ncharacters)
-  std::vector<std::optional<recognition::PhaseFollower>> follow_;  // (ncharacters)
-  std::vector<std::optional<ScenePerformer>> scene_performers_;    // (ncharacters)
+  std::vector<std::optional<control::LsPolicy>> ls_;                  // (ncharacters)
+  std::vector<std::optional<recognition::PhaseFollower>> follow_;     // (ncharacters)
+  std::vector<std::optional<ScenePerformer>> scene_performers_;       // (ncharacters)
+  std::vector<std::optional<runtime::SupervisorSetup>> supervisors_;  // (ncharacters)
+  std::vector<supervisor::Supervisor*> supervised_;  // (ncharacters) null: not supervised
   // (ncharacters) composing a scene performer's frames into the simulation's motion; rebuilt
   // with the simulation, used while no live frame has arrived
   std::vector<std::optional<control::LsStream>> streams_;

@@ -28,6 +28,7 @@
 #include "tandem/core/error.h"
 #include "tandem/core/math.h"
 #include "tandem/recognition/example_clock.h"
+#include "tandem/runtime/scene_setup.h"
 #include "tandem/server/protocol.h"
 #include "tandem/server/scene_performer.h"
 
@@ -57,6 +58,8 @@ struct ServerSpec {
   // empty or (ncharacters): what drives dynamic LS characters no performer drives, see
   // LiveWorld::Create
   std::vector<std::optional<ScenePerformer>> scene_performers;
+  // empty or (ncharacters): the supervised characters' supervisors, see LiveWorld::Create
+  std::vector<std::optional<runtime::SupervisorSetup>> supervisors;
   std::string host = "127.0.0.1";    // the address to bind; loopback unless asked otherwise
   int port = 8080;                   // 0: the system picks a free port (see Server::port)
   std::filesystem::path viewer_dir;  // files served over HTTP; empty: no viewer

@@ -19,7 +19,10 @@ struct LiveEvent {
   double time = 0;   // [s] simulation time
   std::string who;   // character or object
   std::string detail;
+  std::vector<control::EventField> fields;  // the simulation's payload (control/simulation.h)
 };
+// A simulation event as the viewers see it.
+LiveEvent ToLiveEvent(const control::SimulationEvent& e);
 
 // A character's LS policy at one instant (control/ls_policy.h, paper 1 section 3).
 struct LsView {

@@ -9,6 +9,8 @@
 //        Eq. 1; the character's state blends into the clip over blend_time;
 //   K→K  when a clip has ended and another bids; blended over kk_blend_time;
 //   D→D  when a dynamic controller has succeeded or failed and another's pre-condition holds.
+// A controller that interrupts (a reflex) may take a kinematic character from a nominal one, over
+// its follow-through (Controller::layers).
 // Arbitration (asking the active controller's status and the others' bids) runs at `rate`;
 // touches are checked every physics step. Every switch is an event "controller_switch". A
 // controller that throws or gives a target that is not finite is failed by the supervisor (event
@@ -77,6 +79,10 @@ class Supervisor final : public control::StepHook {
   // controller from its clip), else with its own bid or its first frame. Event reason `reason`.
   void Request(int to, std::string reason = "requested");
 
+  // A disturbance no contact shows (a user's push on the live server): a kinematic character
+  // goes dynamic at the next step, to its controller's follow-through, as at an active touch.
+  void Disturb(std::string reason);
+
   void BeforeStep(control::Simulation& sim) override;
   void AfterStep(control::Simulation& sim) override;
 
@@ -98,6 +104,9 @@ class Supervisor final : public control::StepHook {
   // Asks the active controller's status (or takes it as failed) and, if it is done, switches to
   // the best bid; whether it switched.
   bool Arbitrate(control::Simulation& sim, bool failed);
+  // While a kinematic controller is nominal: the interrupting controllers' bids (a reflex); the
+  // best takes over. Whether one did.
+  bool Interrupt(control::Simulation& sim);
   // The active controller's target into target_; false (why in failure_) if it threw or is not
   // finite.
   bool ActiveTarget();
@@ -121,6 +130,10 @@ class Supervisor final : public control::StepHook {
   double standing_height_ = 0;  // [m] the character's (anim::StandingPelvisHeight)
   double last_touch_ = -1e9;    // [s] the last step an active object touched the character
   std::vector<ControllerSwitch> switches_;
+  bool follows_motion_ = false;  // a controller of the pool plays the character's own motion
+  bool interrupts_ = false;      // a controller of the pool may interrupt (a reflex)
+  double cycle_noted_ = -1e9;    // [s] the last "controller_cycle" event
+  std::vector<controllers::ObjectView> objects_;
   std::vector<bool> broken_;  // (pool) failed by the supervisor: threw or gave a non-finite target
   std::string failure_;
   // per-step buffers
