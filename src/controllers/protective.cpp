@@ -2,15 +2,9 @@
 
 #include <algorithm>
 
+#include "arms.h"
+
 namespace tandem::controllers {
-namespace {
-
-Vec3 AxisOf(const anim::Body& b) {
-  const Vec3 along = b.capsule_to - b.capsule_from;
-  return along.norm() > 1e-9 ? Vec3(along.normalized()) : Vec3::UnitZ();
-}
-
-}  // namespace
 
 ProtectiveController::ProtectiveController(std::string name, const anim::BodyModel& body,
                                            ProtectiveSpec spec)
@@ -50,12 +44,7 @@ void ProtectiveController::Target(const CharacterView& view, physics::KinematicS
     out.bodies_w[b].translation = out.bodies_w[p].Apply(local.translation);
   };
   using anim::Segment;
-  const struct {
-    Segment upper, fore, hand;
-    double sign;
-  } arms[] = {{Segment::kUpperArmLeft, Segment::kForearmLeft, Segment::kHandLeft, 1.0},
-              {Segment::kUpperArmRight, Segment::kForearmRight, Segment::kHandRight, -1.0}};
-  for (const auto& arm : arms) {
+  for (const internal::ArmChain& arm : internal::kArms) {
     if (!spec_.reach) break;
     const int upper = at(arm.upper);
     if (upper < 0) continue;
@@ -71,7 +60,7 @@ void ProtectiveController::Target(const CharacterView& view, physics::KinematicS
       const int b = at(s);
       if (b < 0) continue;
       if (s != arm.upper) follow_parent(b);
-      const Vec3 axis = now.bodies_w[b].rotation * AxisOf(body.bodies[b]);
+      const Vec3 axis = now.bodies_w[b].rotation * internal::AxisOf(body.bodies[b]);
       out.bodies_w[b].rotation =
           (Quat::FromTwoVectors(axis, reach) * now.bodies_w[b].rotation).normalized();
     }
@@ -81,7 +70,7 @@ void ProtectiveController::Target(const CharacterView& view, physics::KinematicS
   const int parent = head >= 0 ? body.bodies[head].parent : -1;
   if (spec_.reach && head >= 0 && parent >= 0) {
     const Quat neutral = out.bodies_w[parent].rotation * body.bodies[head].rotation_in_parent;
-    const Vec3 trunk_up = out.bodies_w[parent].rotation * AxisOf(body.bodies[parent]);
+    const Vec3 trunk_up = out.bodies_w[parent].rotation * internal::AxisOf(body.bodies[parent]);
     const Vec3 forward = trunk_up.cross(side).norm() > 1e-6
                              ? Vec3(side.cross(trunk_up).normalized())
                              : fall_direction_;

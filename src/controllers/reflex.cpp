@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "arms.h"
+
 namespace tandem::controllers {
 namespace {
 
@@ -12,11 +14,6 @@ constexpr int kPathSamples = 30;  // along the horizon
 // target for the rest of settle_time
 constexpr double kGuardHold = 0.25;
 constexpr double kGuardHalfWidth = 0.04;  // [m] each hand's aim off the object's line
-
-Vec3 AxisOf(const anim::Body& b) {
-  const Vec3 along = b.capsule_to - b.capsule_from;
-  return along.norm() > 1e-9 ? Vec3(along.normalized()) : Vec3::UnitZ();
-}
 
 }  // namespace
 
@@ -109,12 +106,7 @@ void ReflexController::Target(const CharacterView& view, physics::KinematicState
   side = side.norm() > 1e-6 ? Vec3(side.normalized()) : Vec3::UnitY();
   const Vec3 guard = head_at + guard_offset_;
   using anim::Segment;
-  const struct {
-    Segment upper, fore, hand;
-    double sign;
-  } arms[] = {{Segment::kUpperArmLeft, Segment::kForearmLeft, Segment::kHandLeft, 1.0},
-              {Segment::kUpperArmRight, Segment::kForearmRight, Segment::kHandRight, -1.0}};
-  for (const auto& arm : arms) {
+  for (const internal::ArmChain& arm : internal::kArms) {
     const int chain[] = {at(arm.upper), at(arm.fore), at(arm.hand)};
     if (chain[0] < 0) continue;
     // which side is this arm's: its shoulder's side of the trunk
@@ -136,7 +128,7 @@ void ReflexController::Target(const CharacterView& view, physics::KinematicState
         const Transform local = parent_before.Inverse() * before;
         out.bodies_w[b].translation = out.bodies_w[chain[i - 1]].Apply(local.translation);
       }
-      const Vec3 axis = before.rotation * AxisOf(body.bodies[b]);
+      const Vec3 axis = before.rotation * internal::AxisOf(body.bodies[b]);
       out.bodies_w[b].rotation = (Quat::FromTwoVectors(axis, reach) * before.rotation).normalized();
       out.linear_velocities_w[b].setZero();
       out.angular_velocities_w[b].setZero();

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "mocap_data.h"
 #include "tandem/controllers/clip_controller.h"
@@ -29,6 +30,22 @@ struct Scene {
   control::Simulation sim;
   const Supervisor* supervisor = nullptr;
 };
+
+// The project's walker alone in a simulation, under the KD controller with the support rule at
+// `alpha` (unset: the default), or kinematic.
+std::optional<control::Simulation> WalkerSimulation(
+    std::optional<double> alpha = std::nullopt,
+    control::ControllerKind kind = control::ControllerKind::kKd) {
+  auto setup = control::PrepareCharacter("walker", Walk());
+  if (!setup.ok()) return std::nullopt;
+  if (alpha) setup->kd.support.alpha = *alpha;
+  setup->controller = kind;
+  control::SimulationSpec spec;
+  spec.characters.push_back(std::move(*setup));
+  auto sim = control::Simulation::Create(std::move(spec));
+  if (!sim.ok()) return std::nullopt;
+  return std::move(*sim);
+}
 
 // A supervised walker; with `ball_mass` > 0 a ball thrown at its chest at 1.5 s.
 Scene MakeScene(double ball_mass) {
@@ -245,12 +262,8 @@ class NanController final : public controllers::Controller {
 };
 
 TEST(SupervisorTest, AControllerThatGivesNaNIsFailedNotTheRun) {
-  auto setup = control::PrepareCharacter("walker", Walk());
-  ASSERT_TRUE(setup.ok());
-  control::SimulationSpec spec;
-  spec.characters.push_back(std::move(*setup));
-  auto sim = control::Simulation::Create(std::move(spec));
-  ASSERT_TRUE(sim.ok());
+  auto sim = WalkerSimulation();
+  ASSERT_TRUE(sim);
   std::vector<PoolEntry> pool;
   pool.push_back({std::make_unique<NanController>(), -1});
   controllers::ControllerConfig config{
@@ -310,12 +323,8 @@ class DoneController final : public controllers::Controller {
 // character back and forth at every arbitration; the supervisor refuses the switch straight back
 // (event controller_cycle) and the second keeps it.
 TEST(SupervisorTest, ACycleOfDynamicControllersIsRefused) {
-  auto setup = control::PrepareCharacter("walker", Walk());
-  ASSERT_TRUE(setup.ok());
-  control::SimulationSpec spec;
-  spec.characters.push_back(std::move(*setup));
-  auto sim = control::Simulation::Create(std::move(spec));
-  ASSERT_TRUE(sim.ok());
+  auto sim = WalkerSimulation();
+  ASSERT_TRUE(sim);
   std::vector<PoolEntry> pool;
   pool.push_back({std::make_unique<DoneController>("start", controllers::ControlMode::kKinematic)});
   pool.push_back({std::make_unique<DoneController>("ping", controllers::ControlMode::kDynamic)});
@@ -336,13 +345,8 @@ TEST(SupervisorTest, ACycleOfDynamicControllersIsRefused) {
 // rule: the character stays up and comes to rest, the controller succeeds, and then the walk bids
 // by Eq. 1 and takes it back (D→K).
 TEST(SupervisorTest, TheBalanceControllerHoldsAStance) {
-  auto setup = control::PrepareCharacter("walker", Walk());
-  ASSERT_TRUE(setup.ok());
-  setup->kd.support.alpha = 0.5;
-  control::SimulationSpec spec;
-  spec.characters.push_back(std::move(*setup));
-  auto sim = control::Simulation::Create(std::move(spec));
-  ASSERT_TRUE(sim.ok());
+  auto sim = WalkerSimulation(0.5);
+  ASSERT_TRUE(sim);
   const anim::BodyModel& body = sim->spec().characters[0].body;
   const controllers::ControllerRegistry registry = controllers::DefaultControllerRegistry();
   auto walk = registry.Create({.name = "walk",
@@ -392,13 +396,8 @@ TEST(SupervisorTest, RerunsAreIdentical) {
 }
 
 TEST(SupervisorTest, RefusesABadPool) {
-  auto setup = control::PrepareCharacter("walker", Walk());
-  ASSERT_TRUE(setup.ok());
-  setup->controller = control::ControllerKind::kKinematic;
-  control::SimulationSpec spec;
-  spec.characters.push_back(std::move(*setup));
-  auto sim = control::Simulation::Create(std::move(spec));
-  ASSERT_TRUE(sim.ok());
+  auto sim = WalkerSimulation(std::nullopt, control::ControllerKind::kKinematic);
+  ASSERT_TRUE(sim);
   auto none = Supervisor::Create({.character = 0}, {}, *sim);
   ASSERT_FALSE(none.ok());
   EXPECT_NE(none.error().why.find("controller = \"kd\""), std::string::npos) << none.error().why;
