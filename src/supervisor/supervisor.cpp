@@ -178,8 +178,23 @@ void Supervisor::BeforeStep(control::Simulation& sim) {
     view_.objects = objects_;
   }
   const bool arbitrating = t_next >= next_arbitration_ - 0.5 * dt;
-  if (pending_ >= 0 || arbitrating) UpdateFeatures();  // what bids are made on
-  if (pending_ >= 0) {
+  // The physics puts a character whose simulation blew up back on its target, kinematic, and
+  // reports it (World::Step); what follows is the supervisor's decision: the dynamic controller
+  // it was under has failed, the best bid takes over (a clip matching the target it was put on),
+  // else physics goes on from that sane state.
+  const bool diverged =
+      pool_[active_].controller->mode() == ControlMode::kDynamic && !sim.dynamic(c);
+  if (pending_ >= 0 || arbitrating || diverged) UpdateFeatures();  // what bids are made on
+  if (diverged) {
+    const std::string& name = pool_[active_].controller->name();
+    sim.AddEvent({control::EventKind::kControllerFailed,
+                  sim.time(),
+                  sim.spec().characters[c].name,
+                  fmt::format("{}: the physics diverged under it (put back on its target)", name),
+                  {{"controller", name}, {"why", "diverged"}}});
+    pending_ = -1;
+    if (!Arbitrate(sim, true)) sim.SetDynamic(c, true);
+  } else if (pending_ >= 0) {
     const int to = std::exchange(pending_, -1);
     const Transition t =
         TransitionBetween(pool_[active_].controller->mode(), pool_[to].controller->mode());

@@ -240,6 +240,37 @@ TEST(SupervisorTest, ARequestSwitchesAtTheNextStep) {
   EXPECT_TRUE(sup.blending(s.sim.time()));
 }
 
+// The physics puts a diverged character back on its target, kinematic; the supervisor decides
+// what follows: its dynamic controller has failed, and the walk, which matches the target the
+// character was put on, takes it (D→K), so supervisor and physics agree on the character's mode.
+TEST(SupervisorTest, ADivergenceIsTheSupervisorsToDecideOn) {
+  Scene s = MakeScene(0);
+  Supervisor& sup = const_cast<Supervisor&>(*s.supervisor);
+  while (s.sim.time() < 0.5) s.sim.Step();
+  sup.Request(1, "user");  // walk.tracking: dynamic
+  while (s.sim.time() < 0.6) s.sim.Step();
+  ASSERT_TRUE(s.sim.dynamic(0));
+  s.sim.TakeEvents();
+  // a blow no simulation survives: 10^8 N on the pelvis for one step
+  s.sim.world().ApplyBodyForce(0, 0, Vec3(0, 0, 1e8));
+  s.sim.Step();
+  s.sim.Step();
+  bool diverged = false, failed = false;
+  for (const control::SimulationEvent& e : s.sim.TakeEvents()) {
+    diverged |= e.kind == control::EventKind::kDivergence;
+    failed |= e.kind == control::EventKind::kControllerFailed &&
+              e.detail.starts_with("walk.tracking: the physics diverged");
+  }
+  EXPECT_TRUE(diverged);
+  EXPECT_TRUE(failed);
+  EXPECT_EQ(sup.active().name(), "walk");
+  EXPECT_EQ(sup.switches().back().transition, Transition::kDynamicToKinematic);
+  EXPECT_FALSE(s.sim.dynamic(0));
+  while (s.sim.time() < 1.5) s.sim.Step();
+  EXPECT_EQ(sup.active().name(), "walk");
+  for (const Transform& b : s.sim.state(0).bodies.bodies_w) EXPECT_TRUE(b.translation.allFinite());
+}
+
 // A controller whose target is not finite: failed by the supervisor, the walk takes over.
 class NanController final : public controllers::Controller {
  public:
