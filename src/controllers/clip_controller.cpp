@@ -174,19 +174,26 @@ void TrackingController::Activate(const CharacterView& view, const Handover& fro
   Handover h = from;
   h.time = view.time;
   playback_.Start(*library_, h);
-  settled_ = false;
-  settled_since_ = view.time;
+  settling_.Start(view.time);
 }
 
 void TrackingController::Target(const CharacterView& view, physics::KinematicState& out) {
   playback_.Sample(*library_, view.time, out);
-  const bool close = !view.touched && view.tracking_error <= spec_.settle_error;
-  if (!close) settled_since_ = view.time;
-  settled_ = close && view.time - settled_since_ >= spec_.settle_time;
+  settling_.Update(view, spec_);
 }
 
 ControllerStatus TrackingController::Status(const CharacterView& view) const {
-  // falling or down: the clip cannot be followed, a protective controller may take over
+  return settling_.Status(view);
+}
+
+void Settling::Update(const CharacterView& view, const TrackingSpec& spec) {
+  const bool close = !view.touched && view.tracking_error <= spec.settle_error;
+  if (!close) since_ = view.time;
+  settled_ = close && view.time - since_ >= spec.settle_time;
+}
+
+ControllerStatus Settling::Status(const CharacterView& view) const {
+  // falling or down: the motion cannot be followed, a protective controller may take over
   if (view.fallen || view.balance.falling) return ControllerStatus::kFailed;
   return settled_ ? ControllerStatus::kSucceeded : ControllerStatus::kNominal;
 }

@@ -77,27 +77,22 @@ MotionTrackingController::MotionTrackingController(std::string name, TrackingSpe
 
 void MotionTrackingController::Activate(const CharacterView& view, const Bid&) {
   placement_ = Placement(view);
-  settled_ = false;
-  settled_since_ = view.time;
+  settling_.Start(view.time);
 }
 
 void MotionTrackingController::Activate(const CharacterView& view, const Handover& from) {
   placement_ = from.placement;
-  settled_ = false;
-  settled_since_ = view.time;
+  settling_.Start(view.time);
 }
 
 void MotionTrackingController::Target(const CharacterView& view, physics::KinematicState& out) {
   out = MotionTarget(view);
   physics::MoveKinematicState(placement_, out);
-  const bool close = !view.touched && view.tracking_error <= spec_.settle_error;
-  if (!close) settled_since_ = view.time;
-  settled_ = close && view.time - settled_since_ >= spec_.settle_time;
+  settling_.Update(view, spec_);
 }
 
 ControllerStatus MotionTrackingController::Status(const CharacterView& view) const {
-  if (view.fallen || view.balance.falling) return ControllerStatus::kFailed;
-  return settled_ ? ControllerStatus::kSucceeded : ControllerStatus::kNominal;
+  return settling_.Status(view);
 }
 
 std::optional<Handover> MotionTrackingController::Playing(double time) const {

@@ -71,12 +71,8 @@ std::optional<Bid> ReflexController::CanActivate(const CharacterView& view) cons
 }
 
 void ReflexController::Activate(const CharacterView& view, const Bid&) {
+  // where the arms go comes from the threat Target sees, this step on
   clear_since_ = view.time;
-  guarding_ = true;
-  const int head = body_->segment_to_body[static_cast<int>(anim::Segment::kHead)];
-  if (const std::optional<Threat> threat = Watch(view); threat && head >= 0) {
-    Guard(*threat, view.state->com_positions_w[head]);
-  }
 }
 
 void ReflexController::Target(const CharacterView& view, physics::KinematicState& out) {
@@ -99,8 +95,7 @@ void ReflexController::Target(const CharacterView& view, physics::KinematicState
     Guard(*threat, head_at);
     clear_since_ = view.time;
   }
-  guarding_ = view.time - clear_since_ < kGuardHold;
-  if (!guarding_) return;
+  if (view.time - clear_since_ >= kGuardHold) return;  // nothing coming: the arms go back
   // both hands between the head and the object, side by side across its line
   Vec3 side = Vec3::UnitZ().cross(guard_toward_);
   side = side.norm() > 1e-6 ? Vec3(side.normalized()) : Vec3::UnitY();

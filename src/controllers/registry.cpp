@@ -34,11 +34,17 @@ std::vector<std::string> ControllerRegistry::types() const {
 
 namespace {
 
-Result<std::vector<PoolEntry>> CreateClip(const ControllerConfig& config,
-                                          const anim::BodyModel& body) {
+// Eq. 1's thresholds of a clip or motion controller.
+Status CheckThresholds(const ControllerConfig& config) {
   if (!(config.threshold >= 0) || !(config.contact_threshold >= 0)) {
     return Error{"cannot create the controller", config.where, "thresholds must be >= 0"};
   }
+  return {};
+}
+
+Result<std::vector<PoolEntry>> CreateClip(const ControllerConfig& config,
+                                          const anim::BodyModel& body) {
+  if (Status s = CheckThresholds(config); !s) return s.error();
   auto library =
       ClipLibrary::Create(body, config.clips, {.loop = config.loop, .weights = config.weights});
   if (!library) {
@@ -64,9 +70,7 @@ Result<std::vector<PoolEntry>> CreateClip(const ControllerConfig& config,
 
 Result<std::vector<PoolEntry>> CreateMotion(const ControllerConfig& config,
                                             const anim::BodyModel& body) {
-  if (!(config.threshold >= 0) || !(config.contact_threshold >= 0)) {
-    return Error{"cannot create the controller", config.where, "thresholds must be >= 0"};
-  }
+  if (Status s = CheckThresholds(config); !s) return s.error();
   if (!config.clips.empty()) {
     return Error{"cannot create the controller", config.where,
                  "a motion controller plays the character's own motion: it takes no clips"};

@@ -264,6 +264,26 @@ bool Supervisor::ActiveTarget() {
   return ok;
 }
 
+template <typename Eligible>
+int Supervisor::BestBid(Eligible eligible, controllers::Bid& best_bid) {
+  int best = -1;
+  for (int i = 0; i < pool_size(); ++i) {
+    if (i == active_ || broken_[i] || !eligible(i)) continue;
+    std::optional<controllers::Bid> bid;
+    try {
+      bid = pool_[i].controller->CanActivate(view_);
+    } catch (const std::exception&) {
+      broken_[i] = true;  // a controller that throws takes no character
+      continue;
+    }
+    if (bid && bid->score < best_bid.score) {
+      best = i;
+      best_bid = *bid;
+    }
+  }
+  return best;
+}
+
 bool Supervisor::Arbitrate(control::Simulation& sim, bool failed) {
   const controllers::Controller& active = *pool_[active_].controller;
   const ControllerStatus status = failed ? ControllerStatus::kFailed : active.Status(view_);
@@ -278,35 +298,23 @@ bool Supervisor::Arbitrate(control::Simulation& sim, bool failed) {
            last->to == active_ && last->from == i && view_.time - last->time < kCycleWindow &&
            pool_[i].controller->mode() == ControlMode::kDynamic;
   };
-  int best = -1;
   controllers::Bid best_bid;
-  for (int i = 0; i < pool_size(); ++i) {
-    if (i == active_ || broken_[i]) continue;
-    if (cycle(i)) {
-      if (view_.time - cycle_noted_ >= kCycleWindow) {
-        cycle_noted_ = view_.time;
-        sim.AddEvent({control::EventKind::kControllerCycle,
-                      sim.time(),
-                      sim.spec().characters[spec_.character].name,
-                      fmt::format("{} would hand the character back to {} within {:.1f} s of "
-                                  "taking it: refused",
-                                  active.name(), pool_[i].controller->name(), kCycleWindow),
-                      {{"from", active.name()}, {"to", pool_[i].controller->name()}}});
-      }
-      continue;
-    }
-    std::optional<controllers::Bid> bid;
-    try {
-      bid = pool_[i].controller->CanActivate(view_);
-    } catch (const std::exception&) {
-      broken_[i] = true;  // a controller that throws takes no character
-      continue;
-    }
-    if (bid && bid->score < best_bid.score) {
-      best = i;
-      best_bid = *bid;
-    }
-  }
+  const int best = BestBid(
+      [&](int i) {
+        if (!cycle(i)) return true;
+        if (view_.time - cycle_noted_ >= kCycleWindow) {
+          cycle_noted_ = view_.time;
+          sim.AddEvent({control::EventKind::kControllerCycle,
+                        sim.time(),
+                        sim.spec().characters[spec_.character].name,
+                        fmt::format("{} would hand the character back to {} within {:.1f} s of "
+                                    "taking it: refused",
+                                    active.name(), pool_[i].controller->name(), kCycleWindow),
+                        {{"from", active.name()}, {"to", pool_[i].controller->name()}}});
+        }
+        return false;
+      },
+      best_bid);
   if (best < 0) return false;  // nobody can take it: the active one keeps it
   Switch(sim, best, TransitionBetween(active.mode(), pool_[best].controller->mode()),
          fmt::format("{} {}; {} bids {:.3f}", active.name(),
@@ -320,22 +328,8 @@ bool Supervisor::Interrupt(control::Simulation& sim) {
   // a reflex takes a kinematic character from a nominal controller (§2.6); the most urgent wins
   const controllers::Controller& active = *pool_[active_].controller;
   if (active.mode() != ControlMode::kKinematic) return false;
-  int best = -1;
   controllers::Bid best_bid;
-  for (int i = 0; i < pool_size(); ++i) {
-    if (i == active_ || broken_[i] || !pool_[i].controller->interrupts()) continue;
-    std::optional<controllers::Bid> bid;
-    try {
-      bid = pool_[i].controller->CanActivate(view_);
-    } catch (const std::exception&) {
-      broken_[i] = true;
-      continue;
-    }
-    if (bid && bid->score < best_bid.score) {
-      best = i;
-      best_bid = *bid;
-    }
-  }
+  const int best = BestBid([&](int i) { return pool_[i].controller->interrupts(); }, best_bid);
   if (best < 0) return false;
   Switch(sim, best, TransitionBetween(active.mode(), pool_[best].controller->mode()),
          fmt::format("{} interrupts {}; bids {:.3f}", pool_[best].controller->name(), active.name(),

@@ -516,6 +516,29 @@ TEST_F(CliTest, TripFallsOnItsHandsGetsUpAndWalksOn) {
   EXPECT_GE(column(last, "walker.root_height_m"), 0.9 * column(first, "walker.root_height_m"));
 }
 
+// The first touches of `object` on `who` (body names) and the controller switches of a run.
+struct SupervisedRun {
+  std::vector<std::string> switches;  // "K->D walk -> duck"
+  std::vector<std::string> touches;   // bodies of `who` that `object` touched, in order
+};
+SupervisedRun ReadSupervisedRun(const fs::path& dir, const std::string& who,
+                                const std::string& object) {
+  SupervisedRun out;
+  std::ifstream events(dir / "events.jsonl");
+  for (std::string line; std::getline(events, line);) {
+    const auto e = nlohmann::json::parse(line);
+    const std::string detail = e["detail"];
+    if (e["who"] != who) continue;
+    if (e["kind"] == "controller_switch")
+      out.switches.push_back(detail.substr(0, detail.find(':')));
+    const std::string touch = " touches " + object;
+    if (e["kind"] == "contact_begin" && detail.ends_with(touch)) {
+      out.touches.push_back(detail.substr(0, detail.size() - touch.size()));
+    }
+  }
+  return out;
+}
+
 // examples/kick.toml: the kicker stays kinematic through its kick (a secondary motion); the one
 // kicked switches at the touch, falls with its hands first, gets up and stands on (measured:
 // K->D 1.95 s, D->D 2.18 s, hand 2.60 s, D->K 4.90 s, K->K 10.85 s).
@@ -524,32 +547,22 @@ TEST_F(CliTest, KickKnocksTheOtherDownAndItGetsUp) {
   const CliRun r =
       Tandem("run " + Quote(scene.string()) + " --duration 11 -o " + Quote(dir_.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::ifstream events(dir_ / "events.jsonl");
-  std::vector<std::string> kicker, stander;
-  double hands = -1, head = -1;
-  for (std::string line; std::getline(events, line);) {
-    const auto e = nlohmann::json::parse(line);
-    const std::string detail = e["detail"];
-    const std::string who = e["who"];
-    if (e["kind"] == "controller_switch") {
-      (who == "kicker" ? kicker : stander).push_back(detail.substr(0, detail.find(':')));
-    }
-    if (who != "stander" || e["kind"] != "contact_begin" || !detail.ends_with("touches ground") ||
-        e["time_s"].get<double>() < 1.0) {
-      continue;
-    }
-    if (hands < 0 && (detail.starts_with("hand_") || detail.starts_with("forearm_"))) {
-      hands = e["time_s"];
-    }
-    if (head < 0 && detail.starts_with("head ")) head = e["time_s"];
-  }
-  EXPECT_TRUE(kicker.empty()) << kicker.front();
+  const SupervisedRun kicker = ReadSupervisedRun(dir_, "kicker", "stander");
+  EXPECT_TRUE(kicker.switches.empty()) << kicker.switches.front();
+  const SupervisedRun stander = ReadSupervisedRun(dir_, "stander", "ground");
   const std::vector<std::string> expected = {"K->D stand -> stand.tracking",
                                              "D->D stand.tracking -> protect",
                                              "D->K protect -> getup", "K->K getup -> stand"};
-  EXPECT_EQ(stander, expected);
-  ASSERT_GT(hands, 0);
-  EXPECT_TRUE(head < 0 || hands < head) << "hands " << hands << " s, head " << head << " s";
+  EXPECT_EQ(stander.switches, expected);
+  // the ground's touches in order (the feet first, standing): a hand or forearm before the head
+  const auto first = [&](auto is) {
+    return std::find_if(stander.touches.begin(), stander.touches.end(), is);
+  };
+  const auto hands = first(
+      [](const std::string& b) { return b.starts_with("hand_") || b.starts_with("forearm_"); });
+  const auto head = first([](const std::string& b) { return b == "head"; });
+  ASSERT_NE(hands, stander.touches.end());
+  EXPECT_TRUE(head == stander.touches.end() || hands < head);
 }
 
 // examples/knockdown.toml: a "motion" controller (the character's own motion, a performer's
@@ -576,29 +589,6 @@ TEST_F(CliTest, KnockdownGivesTheCharacterBackToItsMotion) {
                                              "D->D performer.tracking -> protect",
                                              "D->K protect -> getup", "K->K getup -> performer"};
   EXPECT_EQ(transitions, expected);
-}
-
-// The first touches of `object` on `who` (body names) and the controller switches of a run.
-struct SupervisedRun {
-  std::vector<std::string> switches;  // "K->D walk -> duck"
-  std::vector<std::string> touches;   // bodies of `who` that `object` touched, in order
-};
-SupervisedRun ReadSupervisedRun(const fs::path& dir, const std::string& who,
-                                const std::string& object) {
-  SupervisedRun out;
-  std::ifstream events(dir / "events.jsonl");
-  for (std::string line; std::getline(events, line);) {
-    const auto e = nlohmann::json::parse(line);
-    const std::string detail = e["detail"];
-    if (e["who"] != who) continue;
-    if (e["kind"] == "controller_switch")
-      out.switches.push_back(detail.substr(0, detail.find(':')));
-    const std::string touch = " touches " + object;
-    if (e["kind"] == "contact_begin" && detail.ends_with(touch)) {
-      out.touches.push_back(detail.substr(0, detail.size() - touch.size()));
-    }
-  }
-  return out;
 }
 
 // examples/reflex.toml: the reflex interrupts the walk 0.45 s before the ball would reach the

@@ -128,6 +128,23 @@ struct TrackingSpec {
   double settle_error = 0.05;
 };
 
+// How a tracking controller's follow-through ends (§2.6.1), whatever it follows: it fails when
+// the character is falling or down, and succeeds once the character has followed within
+// settle_error, untouched, for settle_time. Start at activation, Update at every target.
+class Settling {
+ public:
+  void Start(double time) {
+    since_ = time;
+    settled_ = false;
+  }
+  void Update(const CharacterView& view, const TrackingSpec& spec);
+  ControllerStatus Status(const CharacterView& view) const;
+
+ private:
+  double since_ = 0;  // [s] simulation time since which it has followed closely
+  bool settled_ = false;
+};
+
 class TrackingController final : public Controller {
  public:
   TrackingController(std::string name, std::shared_ptr<const ClipLibrary> library,
@@ -149,8 +166,7 @@ class TrackingController final : public Controller {
   std::shared_ptr<const ClipLibrary> library_;
   TrackingSpec spec_;
   ClipPlayback playback_;
-  double settled_since_ = 0;  // [s] simulation time since which it has followed closely
-  bool settled_ = false;
+  Settling settling_;
 };
 
 // The placement that puts a clip's frame where a character is: the clip's pelvis heading frame

@@ -87,8 +87,7 @@ class MotionTrackingController final : public Controller {
   std::string name_;
   TrackingSpec spec_;
   Transform placement_ = Transform::Identity();
-  double settled_since_ = 0;  // [s]
-  bool settled_ = false;
+  Settling settling_;
 };
 
 }  // namespace tandem::controllers

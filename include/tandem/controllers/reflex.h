@@ -66,7 +66,6 @@ class ReflexController final : public Controller {
   Vec3 guard_toward_ = Vec3::UnitX();  // unit: where the last threat came from
   Vec3 guard_offset_ = Vec3::Zero();   // [m] where the hands go, from the head
   double clear_since_ = 0;             // [s] since when nothing has been headed for the head
-  bool guarding_ = false;
 };
 
 }  // namespace tandem::controllers

@@ -107,6 +107,10 @@ class Supervisor final : public control::StepHook {
   // While a kinematic controller is nominal: the interrupting controllers' bids (a reflex); the
   // best takes over. Whether one did.
   bool Interrupt(control::Simulation& sim);
+  // The pool index of the lowest bid (into `best_bid`) among the controllers `eligible(i)` lets
+  // bid, but for the active and broken ones; -1 for none. One that throws is broken from then on.
+  template <typename Eligible>
+  int BestBid(Eligible eligible, controllers::Bid& best_bid);
   // The active controller's target into target_; false (why in failure_) if it threw or is not
   // finite.
   bool ActiveTarget();
