@@ -279,13 +279,21 @@ function markSwitches(seek) {
   const marks = $('switches');
   marks.replaceChildren();
   const last = Math.max(1, replay.frames.length - 1);
+  // switches close in time would cover each other: each mark takes the first row where the
+  // previous mark is far enough to its left
+  const rowEnds = [];
   replay.frames.forEach((s, f) => {
     for (const e of s.events ?? []) {
       if (e.kind !== 'controller_switch') continue;
       const kind = e.detail.slice(0, 4);
       const m = document.createElement('div');
       m.className = 'mark ' + (transitionClass[kind] ?? '');
-      m.style.left = `${(100 * f) / last}%`;
+      const at = (100 * f) / last;
+      let row = rowEnds.findIndex((end) => at - end >= 6);
+      if (row < 0) row = Math.min(rowEnds.length, 2);
+      rowEnds[row] = at;
+      m.style.left = `${at}%`;
+      m.style.bottom = `${16 * row}px`;
       m.textContent = kind.replace('->', '→');
       m.title = `${e.time.toFixed(2)} s  ${e.who}: ${e.detail}`;
       m.dataset.frame = String(f);
